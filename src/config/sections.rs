@@ -1,0 +1,461 @@
+//! The config sections. Each field's doc gives meaning, unit, default and valid range;
+//! `config/default.toml` repeats them for users and must equal `Config::default()`.
+
+use super::check::{Checker, Violation};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+
+/// `[vehicle]`: MorphoCopter parameters (DESIGN.md §4; paper authors' implementation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleConfig {
+    /// Total mass, kg. Default 1.8; > 0.
+    pub mass_kg: f64,
+    /// Gravitational acceleration, m/s². Default 9.80665; > 0.
+    pub gravity_mps2: f64,
+    /// Distance from the centre of mass to each rotor centre, m. Default 0.228; > 0.
+    pub arm_length_m: f64,
+    /// Propeller radius (half the diameter p_l), m. Default 0.08; > 0.
+    pub prop_radius_m: f64,
+    /// Fixed rotor tilt δ, degrees. Default 25; [0, 60].
+    pub rotor_tilt_deg: f64,
+    /// Yaw moment per newton of thrust k_m, N·m/N (= m). Default 0.055; > 0.
+    pub yaw_moment_ratio_m: f64,
+    /// Inertia constant A of I_roll = A s² + B c², kg·m². Default 0.0181129; > 0.
+    pub inertia_a_kgm2: f64,
+    /// Inertia constant B of I_roll = A s² + B c², kg·m². Default 0.0028706; > 0.
+    pub inertia_b_kgm2: f64,
+    /// Yaw inertia C, kg·m². Default 0.0171014; > 0.
+    pub inertia_c_kgm2: f64,
+    /// Joint inertia I_joint (α̈ = u_α / I_joint), kg·m². Default 0.0071648; > 0.
+    pub joint_inertia_kgm2: f64,
+    /// Per-rotor thrust lower bound, N. Default m g / 8 = 2.2065; ≥ 0 and < thrust_max_n.
+    pub thrust_min_n: f64,
+    /// Per-rotor thrust upper bound, N. Default m g / 2 = 8.826; > thrust_min_n.
+    pub thrust_max_n: f64,
+    /// Joint torque bound |u_α|, N·m. Default 1.8642; > 0.
+    pub joint_torque_max_nm: f64,
+    /// Joint angle upper bound α_max, rad. Default π/2; (0, π/2].
+    pub joint_max_rad: f64,
+    /// Servo rate limit |α̇|, rad/s (90°/s on the hardware). Default π/2; > 0.
+    pub servo_rate_max_radps: f64,
+    /// Autopilot yaw = ψ + factor·α (configuration frame → autopilot frame). Default 0.5; [0, 1].
+    pub yaw_offset_factor: f64,
+}
+
+impl Default for VehicleConfig {
+    fn default() -> Self {
+        Self {
+            mass_kg: 1.8,
+            gravity_mps2: 9.80665,
+            arm_length_m: 0.228,
+            prop_radius_m: 0.08,
+            rotor_tilt_deg: 25.0,
+            yaw_moment_ratio_m: 0.055,
+            inertia_a_kgm2: 0.0181129,
+            inertia_b_kgm2: 0.0028706,
+            inertia_c_kgm2: 0.0171014,
+            joint_inertia_kgm2: 0.0071648,
+            thrust_min_n: 2.2065,
+            thrust_max_n: 8.826,
+            joint_torque_max_nm: 1.8642,
+            joint_max_rad: FRAC_PI_2,
+            servo_rate_max_radps: FRAC_PI_2,
+            yaw_offset_factor: 0.5,
+        }
+    }
+}
+
+impl VehicleConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("vehicle", out);
+        c.positive("mass_kg", self.mass_kg);
+        c.positive("gravity_mps2", self.gravity_mps2);
+        c.positive("arm_length_m", self.arm_length_m);
+        c.positive("prop_radius_m", self.prop_radius_m);
+        c.within("rotor_tilt_deg", self.rotor_tilt_deg, 0.0, 60.0);
+        c.positive("yaw_moment_ratio_m", self.yaw_moment_ratio_m);
+        c.positive("inertia_a_kgm2", self.inertia_a_kgm2);
+        c.positive("inertia_b_kgm2", self.inertia_b_kgm2);
+        c.positive("inertia_c_kgm2", self.inertia_c_kgm2);
+        c.positive("joint_inertia_kgm2", self.joint_inertia_kgm2);
+        c.non_negative("thrust_min_n", self.thrust_min_n);
+        c.positive("thrust_max_n", self.thrust_max_n);
+        c.rule(
+            self.thrust_min_n < self.thrust_max_n,
+            "thrust_min_n",
+            self.thrust_min_n,
+            "must be < vehicle.thrust_max_n",
+        );
+        let hover = self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
+        c.rule(
+            hover < self.thrust_max_n,
+            "thrust_max_n",
+            self.thrust_max_n,
+            &format!("must exceed the hover thrust m g / (4 cos δ) = {hover:.3} N"),
+        );
+        c.positive("joint_torque_max_nm", self.joint_torque_max_nm);
+        c.rule(
+            self.joint_max_rad > 0.0 && self.joint_max_rad <= FRAC_PI_2,
+            "joint_max_rad",
+            self.joint_max_rad,
+            "must be in (0, pi/2]",
+        );
+        c.positive("servo_rate_max_radps", self.servo_rate_max_radps);
+        c.within("yaw_offset_factor", self.yaw_offset_factor, 0.0, 1.0);
+    }
+}
+
+/// `[mpc]`: the optimal control problem and its SQP solver (DESIGN.md §8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcConfig {
+    /// Horizon N, stages. Default 25 (Table II); [2, 200].
+    pub horizon_steps: usize,
+    /// Stage length, s. Default 0.1; (0, 1].
+    pub dt_s: f64,
+    /// RK4 substeps M per stage. Default 1; [1, 20].
+    pub rk4_substeps: usize,
+}
+
+impl Default for MpcConfig {
+    fn default() -> Self {
+        Self {
+            horizon_steps: 25,
+            dt_s: 0.1,
+            rk4_substeps: 1,
+        }
+    }
+}
+
+impl MpcConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("mpc", out);
+        c.within_int("horizon_steps", self.horizon_steps as u64, 2, 200);
+        c.rule(
+            self.dt_s.is_finite() && self.dt_s > 0.0 && self.dt_s <= 1.0,
+            "dt_s",
+            self.dt_s,
+            "must be in (0, 1]",
+        );
+        c.within_int("rk4_substeps", self.rk4_substeps as u64, 1, 20);
+    }
+}
+
+/// `[cost]`: stage cost weights (Table II) and the obstacle cost (Eq. obstacle cost, §6).
+/// Weights multiply squared errors in SI units (m, rad, N, N·m), so they carry the inverse
+/// squared unit; the names say which error they weigh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostConfig {
+    /// w_v: weight on position error along the reference path's direction. Default 0.53; ≥ 0.
+    pub weight_longitudinal: f64,
+    /// w_h: weight on position error across the reference path. Default 0.026; ≥ 0.
+    pub weight_lateral: f64,
+    /// Weight on altitude error. Default 4.0; ≥ 0.
+    pub weight_altitude: f64,
+    /// Weight on yaw error. Default 2.0; ≥ 0.
+    pub weight_yaw: f64,
+    /// Weight on joint-angle error. Default 20.0; ≥ 0.
+    pub weight_joint: f64,
+    /// Weight on each rotor's thrust deviation from hover. Default 0.9; > 0.
+    pub weight_thrust: f64,
+    /// Weight on joint torque. Default 9.5e-5; > 0.
+    pub weight_joint_torque: f64,
+    /// W_o of Eq. (obstacle cost). Default 1/e = 0.36787944117144233: Table II prints 1.0, but
+    /// the authors' code computed W·factor·exp(−d*²/d0²), i.e. W_o = W/e, and that produced the
+    /// published runs (DESIGN.md §6). ≥ 0.
+    pub obstacle_weight: f64,
+    /// d0: distance at which the cost equals W_o, m. Default 0.6; > 0.
+    pub d0_m: f64,
+    /// Cost reduction factor μ (Algorithm 2) on; false = the standard repulsive cost (μ ≡ 1)
+    /// for the ablation. Default true.
+    pub crf: bool,
+    /// At nodes whose reference sits on the final waypoint, weigh lateral error like
+    /// longitudinal error, so the nearest obstacle's cost cannot hold the vehicle beside the
+    /// goal (DESIGN.md §7). Default true.
+    pub goal_full_position_weight: bool,
+}
+
+impl Default for CostConfig {
+    fn default() -> Self {
+        Self {
+            weight_longitudinal: 0.53,
+            weight_lateral: 0.026,
+            weight_altitude: 4.0,
+            weight_yaw: 2.0,
+            weight_joint: 20.0,
+            weight_thrust: 0.9,
+            weight_joint_torque: 9.5e-5,
+            obstacle_weight: 0.36787944117144233,
+            d0_m: 0.6,
+            crf: true,
+            goal_full_position_weight: true,
+        }
+    }
+}
+
+impl CostConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("cost", out);
+        c.non_negative("weight_longitudinal", self.weight_longitudinal);
+        c.non_negative("weight_lateral", self.weight_lateral);
+        c.non_negative("weight_altitude", self.weight_altitude);
+        c.non_negative("weight_yaw", self.weight_yaw);
+        c.non_negative("weight_joint", self.weight_joint);
+        c.positive("weight_thrust", self.weight_thrust);
+        c.positive("weight_joint_torque", self.weight_joint_torque);
+        c.non_negative("obstacle_weight", self.obstacle_weight);
+        c.positive("d0_m", self.d0_m);
+    }
+}
+
+/// `[perception]`: scan → obstacle line segments (Algorithm 1, DESIGN.md §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerceptionConfig {
+    /// Returns farther than this are dropped before clustering, m (the authors crop at 3.75).
+    /// Default 3.75; > 0.
+    pub range_crop_m: f64,
+    /// DBSCAN neighbourhood ε, m: gaps narrower than this merge into one obstacle. Default 0.2; > 0.
+    pub dbscan_eps_m: f64,
+    /// DBSCAN core-point count (the point itself included). Default 5; [1, 100].
+    pub dbscan_min_points: usize,
+    /// Break a cluster where the local direction turns by more than this, degrees. Default 20;
+    /// (0, 180).
+    pub break_angle_deg: f64,
+    /// Points on each side over which the local direction is measured, so 1 cm range noise
+    /// does not shred a flat wall. Default 3; [1, 20].
+    pub break_window_points: usize,
+    /// Break a cluster where consecutive points are farther apart than this factor × ε.
+    /// Default 2.0; > 0.
+    pub break_range_jump_factor: f64,
+    /// Merge adjacent segments of one cluster whose directions differ by less than this, rad.
+    /// Default 0.1; [0, π/2].
+    pub merge_angle_rad: f64,
+    /// … and whose facing endpoints lie closer than this, m. Default 0.2; ≥ 0.
+    pub merge_distance_m: f64,
+    /// Keep at most this many segments, nearest first. Default 64; [1, 1024].
+    pub max_segments: usize,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        Self {
+            range_crop_m: 3.75,
+            dbscan_eps_m: 0.2,
+            dbscan_min_points: 5,
+            break_angle_deg: 20.0,
+            break_window_points: 3,
+            break_range_jump_factor: 2.0,
+            merge_angle_rad: 0.1,
+            merge_distance_m: 0.2,
+            max_segments: 64,
+        }
+    }
+}
+
+impl PerceptionConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("perception", out);
+        c.positive("range_crop_m", self.range_crop_m);
+        c.positive("dbscan_eps_m", self.dbscan_eps_m);
+        c.within_int("dbscan_min_points", self.dbscan_min_points as u64, 1, 100);
+        c.rule(
+            self.break_angle_deg > 0.0 && self.break_angle_deg < 180.0,
+            "break_angle_deg",
+            self.break_angle_deg,
+            "must be in (0, 180)",
+        );
+        c.within_int("break_window_points", self.break_window_points as u64, 1, 20);
+        c.positive("break_range_jump_factor", self.break_range_jump_factor);
+        c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
+        c.non_negative("merge_distance_m", self.merge_distance_m);
+        c.within_int("max_segments", self.max_segments as u64, 1, 1024);
+    }
+}
+
+/// `[reference]`: position, yaw and joint references (Section III-D, DESIGN.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReferenceConfig {
+    /// Nominal horizontal travel speed along the path, m/s. Default 0.2; > 0.
+    pub speed_horizontal_mps: f64,
+    /// Nominal vertical travel speed along the path, m/s. Default 0.5; > 0.
+    pub speed_vertical_mps: f64,
+    /// Below this planned speed the yaw reference (travel axis) is held, m/s. Default 0.05; ≥ 0.
+    pub yaw_hold_speed_mps: f64,
+    /// d_min: safety distance kept between the vehicle and an obstacle, m. Default 0.16
+    /// (Table II); ≥ 0.
+    pub d_min_m: f64,
+    /// Length of the ±body-y clearance rays, m. Default 0.5; > 0.
+    pub joint_ray_length_m: f64,
+    /// α_ref at node k is the maximum over the nodes covering this much time ahead, so the
+    /// servo can fold in time, s. Default 1.0; ≥ 0.
+    pub fold_lookahead_s: f64,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self {
+            speed_horizontal_mps: 0.2,
+            speed_vertical_mps: 0.5,
+            yaw_hold_speed_mps: 0.05,
+            d_min_m: 0.16,
+            joint_ray_length_m: 0.5,
+            fold_lookahead_s: 1.0,
+        }
+    }
+}
+
+impl ReferenceConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("reference", out);
+        c.positive("speed_horizontal_mps", self.speed_horizontal_mps);
+        c.positive("speed_vertical_mps", self.speed_vertical_mps);
+        c.non_negative("yaw_hold_speed_mps", self.yaw_hold_speed_mps);
+        c.non_negative("d_min_m", self.d_min_m);
+        c.positive("joint_ray_length_m", self.joint_ray_length_m);
+        c.non_negative("fold_lookahead_s", self.fold_lookahead_s);
+    }
+}
+
+/// `[lidar]`: the 2D LiDAR and its mount (the authors' simulated sensor by default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LidarConfig {
+    /// Beams per revolution. Default 502; [8, 20000].
+    pub beams_per_turn: usize,
+    /// Revolutions per second, Hz. Default 10; (0, 100].
+    pub rate_hz: f64,
+    /// Shortest valid range, m. Default 0.02; ≥ 0.
+    pub range_min_m: f64,
+    /// Longest valid range, m. Default 12; > range_min_m.
+    pub range_max_m: f64,
+    /// Sensor origin in the body frame (FRD: forward, right, down), m. Default [0, 0, −0.13]
+    /// (0.13 m above the centre of mass).
+    pub mount_offset_m: [f64; 3],
+    /// Sensor zero bearing relative to the body nose, clockwise seen from above, degrees.
+    /// Default 0; [−360, 360].
+    pub mount_yaw_deg: f64,
+    /// Sensor mounted upside down (its clockwise is the body's counter-clockwise). Default false.
+    pub flip: bool,
+}
+
+impl Default for LidarConfig {
+    fn default() -> Self {
+        Self {
+            beams_per_turn: 502,
+            rate_hz: 10.0,
+            range_min_m: 0.02,
+            range_max_m: 12.0,
+            mount_offset_m: [0.0, 0.0, -0.13],
+            mount_yaw_deg: 0.0,
+            flip: false,
+        }
+    }
+}
+
+impl LidarConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("lidar", out);
+        c.within_int("beams_per_turn", self.beams_per_turn as u64, 8, 20000);
+        c.rule(
+            self.rate_hz > 0.0 && self.rate_hz <= 100.0,
+            "rate_hz",
+            self.rate_hz,
+            "must be in (0, 100]",
+        );
+        c.non_negative("range_min_m", self.range_min_m);
+        c.rule(
+            self.range_max_m.is_finite() && self.range_max_m > self.range_min_m,
+            "range_max_m",
+            self.range_max_m,
+            "must be finite and > lidar.range_min_m",
+        );
+        c.rule(
+            self.mount_offset_m.iter().all(|v| v.is_finite() && v.abs() <= 2.0),
+            "mount_offset_m",
+            format!("{:?}", self.mount_offset_m),
+            "each component must be finite and within 2 m",
+        );
+        c.within("mount_yaw_deg", self.mount_yaw_deg, -360.0, 360.0);
+    }
+}
+
+/// `[sim]`: the closed-loop simulator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Seed of every random draw in the simulator (noise, dropouts, gusts). Default 1.
+    pub seed: u64,
+    /// Standard deviation of the Gaussian LiDAR range noise, m. Default 0.005; [0, 0.5].
+    pub lidar_noise_std_m: f64,
+    /// Probability that a LiDAR return is dropped (reported as invalid). Default 0.01; [0, 1].
+    pub lidar_dropout_prob: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            lidar_noise_std_m: 0.005,
+            lidar_dropout_prob: 0.01,
+        }
+    }
+}
+
+impl SimConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("sim", out);
+        c.within("lidar_noise_std_m", self.lidar_noise_std_m, 0.0, 0.5);
+        c.within("lidar_dropout_prob", self.lidar_dropout_prob, 0.0, 1.0);
+    }
+}
+
+/// `[link]`: the MAVLink connection to PX4. Its keys arrive with the MAVLink issue.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinkConfig {}
+
+impl LinkConfig {
+    pub(super) fn validate(&self, _out: &mut Vec<Violation>) {}
+}
+
+/// `[safety]`: fallbacks and watchdogs.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SafetyConfig {}
+
+impl SafetyConfig {
+    pub(super) fn validate(&self, _out: &mut Vec<Violation>) {}
+}
+
+/// `[log]`: diagnostics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// Log filter for `tracing` (`error`, `warn`, `info`, `debug`, `trace`, or a directive
+    /// list like `morphoplan=debug`). Default "info". `RUST_LOG` overrides it.
+    pub level: String,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self {
+            level: "info".into(),
+        }
+    }
+}
+
+impl LogConfig {
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("log", out);
+        c.rule(
+            !self.level.trim().is_empty(),
+            "level",
+            format!("{:?}", self.level),
+            "must not be empty (e.g. \"info\")",
+        );
+    }
+}
