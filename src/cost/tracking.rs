@@ -1,0 +1,87 @@
+//! Tracking and control weights (paper Eq. traj cost, Eq. control cost, Eq. W^{px,py};
+//! Table II).
+
+use crate::config::CostConfig;
+
+/// The least-squares weights of one stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingWeights {
+    /// w_v, along the reference path.
+    pub longitudinal: f64,
+    /// w_h, across it.
+    pub lateral: f64,
+    pub altitude: f64,
+    pub yaw: f64,
+    pub joint: f64,
+    /// Per rotor, on u_i − u_hover.
+    pub thrust: f64,
+    pub joint_torque: f64,
+    /// Lateral weighs like longitudinal where the reference sits on the final waypoint.
+    pub goal_full_position_weight: bool,
+}
+
+impl From<&CostConfig> for TrackingWeights {
+    fn from(c: &CostConfig) -> Self {
+        Self {
+            longitudinal: c.weight_longitudinal,
+            lateral: c.weight_lateral,
+            altitude: c.weight_altitude,
+            yaw: c.weight_yaw,
+            joint: c.weight_joint,
+            thrust: c.weight_thrust,
+            joint_torque: c.weight_joint_torque,
+            goal_full_position_weight: c.goal_full_position_weight,
+        }
+    }
+}
+
+impl TrackingWeights {
+    /// W^{px,py} in (north, east) for a reference path heading `path_dir_rad` (0 = north,
+    /// clockwise): w_v along (cos ψ, sin ψ), w_h across it,
+    /// [[w_v c² + w_h s², (w_v − w_h) s c], [(w_v − w_h) s c, w_v s² + w_h c²]].
+    /// At the goal (reference on the final waypoint) w_h = w_v when configured (DESIGN.md §7).
+    pub fn horizontal(&self, path_dir_rad: f64, at_goal: bool) -> [[f64; 2]; 2] {
+        let wv = self.longitudinal;
+        let wh = if at_goal && self.goal_full_position_weight { wv } else { self.lateral };
+        let (s, c) = path_dir_rad.sin_cos();
+        let off = (wv - wh) * s * c;
+        [[wv * c * c + wh * s * s, off], [off, wv * s * s + wh * c * c]]
+    }
+
+    /// Diagonal of W_u on [u1..u4, u_α].
+    pub fn control(&self) -> [f64; 5] {
+        let t = self.thrust;
+        [t, t, t, t, self.joint_torque]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heading_north_weighs_north_longitudinally() {
+        let w = TrackingWeights::from(&CostConfig::default());
+        let h = w.horizontal(0.0, false);
+        assert_eq!(h, [[0.53, 0.0], [0.0, 0.026]]);
+    }
+
+    #[test]
+    fn rotated_weights_are_longitudinal_along_the_path() {
+        // GIVEN a path heading north-east THEN dᵀ W d = w_v and nᵀ W n = w_h
+        let w = TrackingWeights::from(&CostConfig::default());
+        let psi = std::f64::consts::FRAC_PI_4;
+        let h = w.horizontal(psi, false);
+        let q = |v: [f64; 2]| v[0] * (h[0][0] * v[0] + h[0][1] * v[1]) + v[1] * (h[1][0] * v[0] + h[1][1] * v[1]);
+        let (s, c) = psi.sin_cos();
+        assert!((q([c, s]) - 0.53).abs() < 1e-12);
+        assert!((q([-s, c]) - 0.026).abs() < 1e-12);
+    }
+
+    #[test]
+    fn goal_nodes_weigh_lateral_like_longitudinal() {
+        let w = TrackingWeights::from(&CostConfig::default());
+        let h = w.horizontal(1.0, true);
+        assert!((h[0][0] - 0.53).abs() < 1e-12 && h[0][1].abs() < 1e-12 && (h[1][1] - 0.53).abs() < 1e-12);
+    }
+}
