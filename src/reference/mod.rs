@@ -139,8 +139,8 @@ mod tests {
             assert!(out[k].alpha_rad > 1.5, "node {k}");
         }
         assert!(out.iter().all(|r| r.yaw_rad.abs() < 1e-12));
-        // GIVEN the vehicle 1.2 m before the slot THEN the first nodes stay unfolded
-        let x0 = hover_state([face_minus(1.2), 0.0, -1.2], 0.0);
+        // GIVEN the vehicle 0.75 m before the slot THEN the nodes > 1 s before it stay unfolded
+        let x0 = hover_state([face_minus(0.75), 0.0, -1.2], 0.0);
         b.build(&path, &x0, None, &window(), 26, &mut out);
         assert_eq!(out[0].alpha_rad, 0.0);
         assert!(out[25].alpha_rad > 1.5);
