@@ -3,9 +3,13 @@
 //! The numerical core (`model`, `perception`, `cost`, `reference`, `mpc`, `sim`) is pure,
 //! synchronous Rust with no I/O and no clock reads: time is an argument (DESIGN.md §1).
 #![forbid(unsafe_code)]
+// Numerical kernels index several arrays with one subscript (state i, row r, stage k), as the
+// equations do; iterator chains over zipped arrays would read worse.
+#![allow(clippy::needless_range_loop)]
 
 pub mod config;
 pub mod cost;
 pub mod model;
+pub mod mpc;
 pub mod perception;
 pub mod reference;

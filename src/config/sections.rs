@@ -87,7 +87,8 @@ impl VehicleConfig {
             self.thrust_min_n,
             "must be < vehicle.thrust_max_n",
         );
-        let hover = self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
+        let hover =
+            self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
         c.rule(
             hover < self.thrust_max_n,
             "thrust_max_n",
@@ -116,6 +117,27 @@ pub struct MpcConfig {
     pub dt_s: f64,
     /// RK4 substeps M per stage. Default 1; [1, 20].
     pub rk4_substeps: usize,
+    /// SQP iteration cap per cycle. Default 20; [1, 500].
+    pub max_sqp_iterations: usize,
+    /// Wall-clock budget per cycle, after which the best acceptable iterate is returned, ms.
+    /// Default 60; (0, 10000].
+    pub time_budget_ms: f64,
+    /// Real-time iteration: one QP and its full step per cycle. Default false.
+    pub rti: bool,
+    /// KKT stationarity tolerance ‖∇f + Jᵀλ‖∞ (cost units). Default 1e-3; > 0.
+    pub stationarity_tol: f64,
+    /// KKT feasibility tolerance: largest dynamics defect (SI units). Default 1e-4; > 0.
+    pub feasibility_tol: f64,
+    /// A stopped (budget or cap) iterate is flown only if its largest dynamics defect is below
+    /// this. Default 1e-2; ≥ feasibility_tol.
+    pub acceptable_feasibility_tol: f64,
+    /// Levenberg–Marquardt term added to the QP Hessian's diagonal. Default 1e-4; [0, 1].
+    pub levenberg_marquardt: f64,
+    /// Roll and pitch bound on x_1 … x_N, degrees (the follower clamps tilt at 30). Default
+    /// 30; (0, 89].
+    pub tilt_max_deg: f64,
+    /// Clarabel's iteration cap per QP. Default 50; [5, 1000].
+    pub qp_max_iterations: u32,
 }
 
 impl Default for MpcConfig {
@@ -124,6 +146,15 @@ impl Default for MpcConfig {
             horizon_steps: 25,
             dt_s: 0.1,
             rk4_substeps: 1,
+            max_sqp_iterations: 20,
+            time_budget_ms: 60.0,
+            rti: false,
+            stationarity_tol: 1e-3,
+            feasibility_tol: 1e-4,
+            acceptable_feasibility_tol: 1e-2,
+            levenberg_marquardt: 1e-4,
+            tilt_max_deg: 30.0,
+            qp_max_iterations: 50,
         }
     }
 }
@@ -139,6 +170,29 @@ impl MpcConfig {
             "must be in (0, 1]",
         );
         c.within_int("rk4_substeps", self.rk4_substeps as u64, 1, 20);
+        c.within_int("max_sqp_iterations", self.max_sqp_iterations as u64, 1, 500);
+        c.rule(
+            self.time_budget_ms > 0.0 && self.time_budget_ms <= 10000.0,
+            "time_budget_ms",
+            self.time_budget_ms,
+            "must be in (0, 10000]",
+        );
+        c.positive("stationarity_tol", self.stationarity_tol);
+        c.positive("feasibility_tol", self.feasibility_tol);
+        c.rule(
+            self.acceptable_feasibility_tol >= self.feasibility_tol,
+            "acceptable_feasibility_tol",
+            self.acceptable_feasibility_tol,
+            "must be >= mpc.feasibility_tol",
+        );
+        c.within("levenberg_marquardt", self.levenberg_marquardt, 0.0, 1.0);
+        c.rule(
+            self.tilt_max_deg > 0.0 && self.tilt_max_deg <= 89.0,
+            "tilt_max_deg",
+            self.tilt_max_deg,
+            "must be in (0, 89]",
+        );
+        c.within_int("qp_max_iterations", self.qp_max_iterations as u64, 5, 1000);
     }
 }
 
@@ -267,7 +321,12 @@ impl PerceptionConfig {
             self.break_angle_deg,
             "must be in (0, 180)",
         );
-        c.within_int("break_window_points", self.break_window_points as u64, 1, 20);
+        c.within_int(
+            "break_window_points",
+            self.break_window_points as u64,
+            1,
+            20,
+        );
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);
@@ -374,7 +433,9 @@ impl LidarConfig {
             "must be finite and > lidar.range_min_m",
         );
         c.rule(
-            self.mount_offset_m.iter().all(|v| v.is_finite() && v.abs() <= 2.0),
+            self.mount_offset_m
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= 2.0),
             "mount_offset_m",
             format!("{:?}", self.mount_offset_m),
             "each component must be finite and within 2 m",
@@ -422,13 +483,37 @@ impl LinkConfig {
     pub(super) fn validate(&self, _out: &mut Vec<Violation>) {}
 }
 
-/// `[safety]`: fallbacks and watchdogs.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// `[safety]`: fallbacks when planning fails.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct SafetyConfig {}
+pub struct SafetyConfig {
+    /// After this many consecutive failed cycles the planner flies a braking/hold plan instead
+    /// of the previous plan shifted. Default 3; [1, 100].
+    pub fallback_after_failures: usize,
+    /// Deceleration of the braking plan, m/s². Default 1.0; > 0.
+    pub brake_decel_mps2: f64,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        Self {
+            fallback_after_failures: 3,
+            brake_decel_mps2: 1.0,
+        }
+    }
+}
 
 impl SafetyConfig {
-    pub(super) fn validate(&self, _out: &mut Vec<Violation>) {}
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        let mut c = Checker::new("safety", out);
+        c.within_int(
+            "fallback_after_failures",
+            self.fallback_after_failures as u64,
+            1,
+            100,
+        );
+        c.positive("brake_decel_mps2", self.brake_decel_mps2);
+    }
 }
 
 /// `[log]`: diagnostics.

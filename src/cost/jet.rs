@@ -14,7 +14,11 @@ pub struct Jet {
 
 impl Jet {
     pub const fn cst(v: f64) -> Self {
-        Self { v, g: [0.0; 2], h: [0.0; 3] }
+        Self {
+            v,
+            g: [0.0; 2],
+            h: [0.0; 3],
+        }
     }
 
     /// The independent variable x (i = 0) or y (i = 1) at value `v`.

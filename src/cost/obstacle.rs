@@ -140,8 +140,16 @@ impl ObstacleCost {
             return None;
         }
         let (nearest, d2) = best;
-        let mu_from = if self.params.crf { self.min_ratio(p, nearest) } else { None };
-        Some(Active { nearest, d2, mu_from })
+        let mu_from = if self.params.crf {
+            self.min_ratio(p, nearest)
+        } else {
+            None
+        };
+        Some(Active {
+            nearest,
+            d2,
+            mu_from,
+        })
     }
 
     /// Algorithm 2 step 2: the segment with the smallest s_i, with s_i² (None if all are 1).
@@ -188,10 +196,18 @@ impl ObstacleCost {
     /// J_o with its gradient and clipped exact Hessian at p (north, east; m).
     pub fn eval(&mut self, p: [f64; 2]) -> ObstacleEval {
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return ObstacleEval { mu: 1.0, d_star_m: f64::INFINITY, ..Default::default() };
+            return ObstacleEval {
+                mu: 1.0,
+                d_star_m: f64::INFINITY,
+                ..Default::default()
+            };
         }
         let Some(act) = self.locate(p) else {
-            return ObstacleEval { mu: 1.0, d_star_m: f64::INFINITY, ..Default::default() };
+            return ObstacleEval {
+                mu: 1.0,
+                d_star_m: f64::INFINITY,
+                ..Default::default()
+            };
         };
         let pj = [Jet::var(p[0], 0), Jet::var(p[1], 1)];
         let qs = closest_jet(&self.segs[act.nearest], pj);
@@ -238,7 +254,10 @@ fn closest_jet(s: &Seg, p: JVec) -> JVec {
     if t_raw > 0.0 && t_raw < 1.0 {
         let t = ((p[0] - Jet::cst(s.a[0])).scale(s.d[0]) + (p[1] - Jet::cst(s.a[1])).scale(s.d[1]))
             .scale(s.inv_len2);
-        [Jet::cst(s.a[0]) + t.scale(s.d[0]), Jet::cst(s.a[1]) + t.scale(s.d[1])]
+        [
+            Jet::cst(s.a[0]) + t.scale(s.d[0]),
+            Jet::cst(s.a[1]) + t.scale(s.d[1]),
+        ]
     } else {
         let t = t_raw.clamp(0.0, 1.0);
         [Jet::cst(s.a[0] + t * s.d[0]), Jet::cst(s.a[1] + t * s.d[1])]
@@ -270,7 +289,10 @@ pub fn clip_psd(h: [f64; 3]) -> [[f64; 2]; 2] {
     };
     let n2 = v[0] * v[0] + v[1] * v[1];
     let k = l1 / n2;
-    [[k * v[0] * v[0], k * v[0] * v[1]], [k * v[0] * v[1], k * v[1] * v[1]]]
+    [
+        [k * v[0] * v[0], k * v[0] * v[1]],
+        [k * v[0] * v[1], k * v[1] * v[1]],
+    ]
 }
 
 #[cfg(test)]

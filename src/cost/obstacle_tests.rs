@@ -2,18 +2,29 @@ use super::*;
 use proptest::prelude::*;
 
 fn seg(a: [f64; 2], b: [f64; 2], cluster: usize) -> Segment {
-    Segment { start_m: a, end_m: b, cluster }
+    Segment {
+        start_m: a,
+        end_m: b,
+        cluster,
+    }
 }
 
 fn cost(crf: bool, segs: &[Segment]) -> ObstacleCost {
-    let mut c = ObstacleCost::new(ObstacleParams { weight: 1.0 / std::f64::consts::E, d0_m: 0.6, crf });
+    let mut c = ObstacleCost::new(ObstacleParams {
+        weight: 1.0 / std::f64::consts::E,
+        d0_m: 0.6,
+        crf,
+    });
     c.set_segments(segs);
     c
 }
 
 /// Two parallel walls along north at east = ±0.16 (a 0.32 m passage).
 fn passage() -> Vec<Segment> {
-    vec![seg([-1.0, 0.16], [1.0, 0.16], 0), seg([-1.0, -0.16], [1.0, -0.16], 1)]
+    vec![
+        seg([-1.0, 0.16], [1.0, 0.16], 0),
+        seg([-1.0, -0.16], [1.0, -0.16], 1),
+    ]
 }
 
 #[test]
@@ -72,7 +83,11 @@ fn degenerate_geometry_is_finite() {
     for p in [[0.5, 0.5], [1.0, 1.0], [0.5, 1.0], [0.0, 0.0], [0.5, 0.7]] {
         let e = c.eval(p);
         assert!(e.value.is_finite() && e.mu.is_finite(), "{p:?}: {e:?}");
-        assert!(e.grad.iter().chain(e.hess_psd.iter().flatten()).all(|v| v.is_finite()));
+        assert!(e
+            .grad
+            .iter()
+            .chain(e.hess_psd.iter().flatten())
+            .all(|v| v.is_finite()));
     }
 }
 
@@ -94,7 +109,11 @@ fn fd_check(c: &mut ObstacleCost, p: [f64; 2]) {
         pp[k] += h;
         pm[k] -= h;
         let fd = (c.value(pp).0 - c.value(pm).0) / (2.0 * h);
-        assert!((fd - e.grad[k]).abs() < 1e-6 * (1.0 + fd.abs()), "{p:?} d{k}: fd {fd} vs {}", e.grad[k]);
+        assert!(
+            (fd - e.grad[k]).abs() < 1e-6 * (1.0 + fd.abs()),
+            "{p:?} d{k}: fd {fd} vs {}",
+            e.grad[k]
+        );
     }
 }
 
@@ -104,7 +123,13 @@ fn gradient_matches_finite_differences_in_a_passage_and_near_a_corner() {
     for p in [[0.1, 0.03], [0.0, -0.1], [1.2, 0.05], [-1.3, 0.4]] {
         fd_check(&mut c, p);
     }
-    let mut c = cost(true, &[seg([0.0, 0.0], [1.0, 0.0], 0), seg([0.0, 0.5], [0.0, 1.5], 1)]);
+    let mut c = cost(
+        true,
+        &[
+            seg([0.0, 0.0], [1.0, 0.0], 0),
+            seg([0.0, 0.5], [0.0, 1.5], 1),
+        ],
+    );
     for p in [[0.4, 0.3], [-0.2, 0.2], [0.7, 0.9]] {
         fd_check(&mut c, p);
     }
@@ -120,14 +145,22 @@ fn hessian_matches_finite_differences_where_psd() {
     let (gp, gm) = (g(&mut c, [p[0], p[1] + h]), g(&mut c, [p[0], p[1] - h]));
     let hyy = (gp[1] - gm[1]) / (2.0 * h);
     // Across the passage the cost is convex near the centre line: no clipping there.
-    assert!(hyy > 0.0 && (hyy - e.hess_psd[1][1]).abs() < 1e-5 * (1.0 + hyy.abs()), "{hyy} {:?}", e.hess_psd);
+    assert!(
+        hyy > 0.0 && (hyy - e.hess_psd[1][1]).abs() < 1e-5 * (1.0 + hyy.abs()),
+        "{hyy} {:?}",
+        e.hess_psd
+    );
 }
 
 fn arb_segments() -> impl Strategy<Value = Vec<Segment>> {
     let pt = (-2.0f64..2.0, -2.0f64..2.0).prop_map(|(a, b)| [a, b]);
     let one = (pt.clone(), pt, 0usize..4, 0u8..4).prop_map(|(a, b, k, kind)| match kind {
-        0 => seg(a, a, k),                           // zero-length
-        1 => seg([a[0].round(), a[1].round()], [b[0].round(), b[1].round()], k), // shared ends
+        0 => seg(a, a, k), // zero-length
+        1 => seg(
+            [a[0].round(), a[1].round()],
+            [b[0].round(), b[1].round()],
+            k,
+        ), // shared ends
         _ => seg(a, b, k),
     });
     proptest::collection::vec(one, 0..12).prop_map(|mut v| {

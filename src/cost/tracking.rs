@@ -42,10 +42,17 @@ impl TrackingWeights {
     /// At the goal (reference on the final waypoint) w_h = w_v when configured (DESIGN.md §7).
     pub fn horizontal(&self, path_dir_rad: f64, at_goal: bool) -> [[f64; 2]; 2] {
         let wv = self.longitudinal;
-        let wh = if at_goal && self.goal_full_position_weight { wv } else { self.lateral };
+        let wh = if at_goal && self.goal_full_position_weight {
+            wv
+        } else {
+            self.lateral
+        };
         let (s, c) = path_dir_rad.sin_cos();
         let off = (wv - wh) * s * c;
-        [[wv * c * c + wh * s * s, off], [off, wv * s * s + wh * c * c]]
+        [
+            [wv * c * c + wh * s * s, off],
+            [off, wv * s * s + wh * c * c],
+        ]
     }
 
     /// Diagonal of W_u on [u1..u4, u_α].
@@ -72,7 +79,9 @@ mod tests {
         let w = TrackingWeights::from(&CostConfig::default());
         let psi = std::f64::consts::FRAC_PI_4;
         let h = w.horizontal(psi, false);
-        let q = |v: [f64; 2]| v[0] * (h[0][0] * v[0] + h[0][1] * v[1]) + v[1] * (h[1][0] * v[0] + h[1][1] * v[1]);
+        let q = |v: [f64; 2]| {
+            v[0] * (h[0][0] * v[0] + h[0][1] * v[1]) + v[1] * (h[1][0] * v[0] + h[1][1] * v[1])
+        };
         let (s, c) = psi.sin_cos();
         assert!((q([c, s]) - 0.53).abs() < 1e-12);
         assert!((q([-s, c]) - 0.026).abs() < 1e-12);
@@ -82,6 +91,10 @@ mod tests {
     fn goal_nodes_weigh_lateral_like_longitudinal() {
         let w = TrackingWeights::from(&CostConfig::default());
         let h = w.horizontal(1.0, true);
-        assert!((h[0][0] - 0.53).abs() < 1e-12 && h[0][1].abs() < 1e-12 && (h[1][1] - 0.53).abs() < 1e-12);
+        assert!(
+            (h[0][0] - 0.53).abs() < 1e-12
+                && h[0][1].abs() < 1e-12
+                && (h[1][1] - 0.53).abs() < 1e-12
+        );
     }
 }

@@ -78,23 +78,33 @@ impl<const N: usize> Sub for Dual<N> {
     }
 }
 
+// The product rule adds: (ab)' = a'b + ab'.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     fn mul(mut self, o: Self) -> Self {
         let (a, b) = (self.v, o.v);
-        self.d.iter_mut().zip(o.d).for_each(|(x, y)| *x = *x * b + a * y);
+        self.d
+            .iter_mut()
+            .zip(o.d)
+            .for_each(|(x, y)| *x = *x * b + a * y);
         self.v = a * b;
         self
     }
 }
 
+// The quotient rule subtracts: (a/b)' = (a' − (a/b) b') / b.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Div for Dual<N> {
     type Output = Self;
     fn div(mut self, o: Self) -> Self {
         let (a, b) = (self.v, o.v);
         let inv = 1.0 / b;
         let q = a * inv;
-        self.d.iter_mut().zip(o.d).for_each(|(x, y)| *x = (*x - q * y) * inv);
+        self.d
+            .iter_mut()
+            .zip(o.d)
+            .for_each(|(x, y)| *x = (*x - q * y) * inv);
         self.v = q;
         self
     }

@@ -114,7 +114,7 @@ mod tests {
     #[test]
     fn hover_is_an_equilibrium_at_every_alpha_and_yaw() {
         let prm = VehicleParams::default();
-        for &(alpha, yaw) in &[(0.0, 0.0), (0.7, 2.0), (1.5707963, -3.0)] {
+        for &(alpha, yaw) in &[(0.0, 0.0), (0.7, 2.0), (std::f64::consts::FRAC_PI_2, -3.0)] {
             let mut x = hover_state([1.0, -2.0, -1.2], yaw);
             x[ix::ALPHA] = alpha;
             let xd = f(&prm, &x, &hover_input(&prm));
@@ -145,7 +145,11 @@ mod tests {
         let d = 25f64.to_radians();
         let arm = 0.228 * d.cos() * s + 0.055 * d.sin() * s;
         let expect = 2.0 * arm / ((0.0181129 + 0.0028706) / 2.0);
-        assert!((xd[ix::P] - expect).abs() < 1e-9, "{} vs {expect}", xd[ix::P]);
+        assert!(
+            (xd[ix::P] - expect).abs() < 1e-9,
+            "{} vs {expect}",
+            xd[ix::P]
+        );
         assert_eq!(xd[ix::Q], 0.0);
     }
 

@@ -42,7 +42,13 @@ pub fn ray_distance(o: [f64; 2], dir: [f64; 2], max_m: f64, segments: &[Segment]
 /// The smallest ±body-y clearance of a vehicle at (north, east) with yaw ψ: rays cast from
 /// points spanning the whole vehicle along body x, from −(l + p_l/2) to +(l + p_l/2) — casting
 /// from the centre alone folds too late (DESIGN.md §7).
-pub fn body_y_clearance(prm: &VehicleParams, p_ne_m: [f64; 2], yaw_rad: f64, ray_m: f64, segments: &[Segment]) -> f64 {
+pub fn body_y_clearance(
+    prm: &VehicleParams,
+    p_ne_m: [f64; 2],
+    yaw_rad: f64,
+    ray_m: f64,
+    segments: &[Segment],
+) -> f64 {
     let (s, c) = yaw_rad.sin_cos();
     let (bx, by) = ([c, s], [-s, c]);
     let half = prm.arm_length_m + prm.prop_radius_m;
@@ -96,7 +102,11 @@ mod tests {
     #[test]
     fn rays_from_the_nose_see_a_wall_the_centre_misses() {
         // GIVEN a wall on the right (east = 0.25) that starts 0.2 m ahead of the centre
-        let wall = [Segment { start_m: [0.2, 0.25], end_m: [2.0, 0.25], cluster: 0 }];
+        let wall = [Segment {
+            start_m: [0.2, 0.25],
+            end_m: [2.0, 0.25],
+            cluster: 0,
+        }];
         assert!(ray_distance([0.0, 0.0], [0.0, 1.0], 0.5, &wall).is_infinite());
         let d = body_y_clearance(&prm(), [0.0, 0.0], 0.0, 0.5, &wall);
         assert!((d - 0.25).abs() < 1e-12, "{d}");

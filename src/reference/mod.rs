@@ -12,14 +12,18 @@ use crate::model::{ix, State, VehicleParams};
 use crate::perception::Segment;
 
 /// Why a reference could not be built.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum ReferenceError {
     #[error("the reference path has no waypoint")]
     EmptyPath,
     #[error("waypoint {index} has a non-finite coordinate")]
     NonFinite { index: usize },
     #[error("{file}:{line}: {msg}")]
-    Csv { file: String, line: usize, msg: String },
+    Csv {
+        file: String,
+        line: usize,
+        msg: String,
+    },
 }
 
 /// The reference of one stage.
@@ -47,33 +51,64 @@ pub struct ReferenceBuilder {
 
 impl ReferenceBuilder {
     pub fn new(cfg: &ReferenceConfig, prm: &VehicleParams, dt_s: f64) -> Self {
-        Self { cfg: cfg.clone(), prm: prm.clone(), dt_s, plan_ne: Vec::new(), scratch: Vec::new() }
+        Self {
+            cfg: cfg.clone(),
+            prm: prm.clone(),
+            dt_s,
+            plan_ne: Vec::new(),
+            scratch: Vec::new(),
+        }
     }
 
     pub fn speeds(&self) -> Speeds {
-        Speeds { horizontal_mps: self.cfg.speed_horizontal_mps, vertical_mps: self.cfg.speed_vertical_mps }
+        Speeds {
+            horizontal_mps: self.cfg.speed_horizontal_mps,
+            vertical_mps: self.cfg.speed_vertical_mps,
+        }
     }
 
     /// Fills `out` with `nodes` references. `guess` is the warm start (the previous plan shifted
     /// one stage, states 0..nodes) or None on a cold start.
-    pub fn build(&mut self, path: &Path, x0: &State, guess: Option<&[State]>, segments: &[Segment], nodes: usize, out: &mut Vec<StageRef>) {
+    pub fn build(
+        &mut self,
+        path: &Path,
+        x0: &State,
+        guess: Option<&[State]>,
+        segments: &[Segment],
+        nodes: usize,
+        out: &mut Vec<StageRef>,
+    ) {
         out.clear();
         let t0 = path.nearest_time_s([x0[ix::PN], x0[ix::PE], x0[ix::PD]]);
         for k in 0..nodes {
             let s = path.sample(t0 + k as f64 * self.dt_s);
-            out.push(StageRef { p_ned_m: s.p_ned_m, yaw_rad: 0.0, alpha_rad: 0.0, path_dir_rad: s.dir_rad, at_goal: s.at_goal });
+            out.push(StageRef {
+                p_ned_m: s.p_ned_m,
+                yaw_rad: 0.0,
+                alpha_rad: 0.0,
+                path_dir_rad: s.dir_rad,
+                at_goal: s.at_goal,
+            });
         }
         self.scratch.resize(nodes, 0.0);
         match guess.filter(|g| g.len() >= nodes) {
             Some(g) => {
                 self.plan_ne.clear();
-                self.plan_ne.extend(g[..nodes].iter().map(|x| [x[ix::PN], x[ix::PE]]));
+                self.plan_ne
+                    .extend(g[..nodes].iter().map(|x| [x[ix::PN], x[ix::PE]]));
                 let hold = self.cfg.yaw_hold_speed_mps;
-                yaw::travel_axis(&self.plan_ne, self.dt_s, hold, x0[ix::YAW], &mut self.scratch);
+                yaw::travel_axis(
+                    &self.plan_ne,
+                    self.dt_s,
+                    hold,
+                    x0[ix::YAW],
+                    &mut self.scratch,
+                );
             }
             None => {
                 self.plan_ne.clear();
-                self.plan_ne.extend(out.iter().map(|r| [r.p_ned_m[0], r.p_ned_m[1]]));
+                self.plan_ne
+                    .extend(out.iter().map(|r| [r.p_ned_m[0], r.p_ned_m[1]]));
                 let dirs: Vec<f64> = out.iter().map(|r| r.path_dir_rad).collect();
                 yaw::along_path(&dirs, x0[ix::YAW], &mut self.scratch);
             }
@@ -85,7 +120,13 @@ impl ReferenceBuilder {
         };
         for (k, r) in out.iter_mut().enumerate() {
             r.yaw_rad = self.scratch[k];
-            let d = joint::body_y_clearance(&self.prm, self.plan_ne[k], ray_yaws[k], self.cfg.joint_ray_length_m, segments);
+            let d = joint::body_y_clearance(
+                &self.prm,
+                self.plan_ne[k],
+                ray_yaws[k],
+                self.cfg.joint_ray_length_m,
+                segments,
+            );
             r.alpha_rad = joint::alpha_for_clearance(&self.prm, d, self.cfg.d_min_m);
         }
         let lookahead = (self.cfg.fold_lookahead_s / self.dt_s).ceil() as usize;
@@ -109,10 +150,26 @@ mod tests {
     fn window() -> Vec<Segment> {
         let face = 1.4 - 0.127;
         vec![
-            Segment { start_m: [face, 0.15875], end_m: [face, 0.4128], cluster: 0 },
-            Segment { start_m: [face, -0.4128], end_m: [face, -0.15875], cluster: 1 },
-            Segment { start_m: [face, 0.15875], end_m: [1.527, 0.15875], cluster: 0 },
-            Segment { start_m: [face, -0.15875], end_m: [1.527, -0.15875], cluster: 1 },
+            Segment {
+                start_m: [face, 0.15875],
+                end_m: [face, 0.4128],
+                cluster: 0,
+            },
+            Segment {
+                start_m: [face, -0.4128],
+                end_m: [face, -0.15875],
+                cluster: 1,
+            },
+            Segment {
+                start_m: [face, 0.15875],
+                end_m: [1.527, 0.15875],
+                cluster: 0,
+            },
+            Segment {
+                start_m: [face, -0.15875],
+                end_m: [1.527, -0.15875],
+                cluster: 1,
+            },
         ]
     }
 
@@ -127,10 +184,16 @@ mod tests {
         let mut out = Vec::new();
         b.build(&path, &x0, None, &window(), 26, &mut out);
         // THEN nodes whose vehicle (±0.308 m along x) overlaps the slot ask for a full fold…
-        let slot_nodes: Vec<usize> = (0..26).filter(|&k| out[k].p_ned_m[0] + 0.308 >= 1.273).collect();
+        let slot_nodes: Vec<usize> = (0..26)
+            .filter(|&k| out[k].p_ned_m[0] + 0.308 >= 1.273)
+            .collect();
         assert!(!slot_nodes.is_empty());
         for &k in &slot_nodes {
-            assert!((out[k].alpha_rad - FRAC_PI_2).abs() < 1e-9, "node {k}: {}", out[k].alpha_rad);
+            assert!(
+                (out[k].alpha_rad - FRAC_PI_2).abs() < 1e-9,
+                "node {k}: {}",
+                out[k].alpha_rad
+            );
         }
         // …and so do the 10 nodes (1 s of servo time) before them.
         let first = slot_nodes[0];
@@ -157,7 +220,14 @@ mod tests {
         let mut b = ReferenceBuilder::new(&cfg, &prm, 0.1);
         let path = Path::new(&[[0.0, 0.0, 1.2], [4.0, 3.0, 1.2]], b.speeds()).unwrap();
         let mut out = Vec::new();
-        b.build(&path, &hover_state([0.0, 0.0, -1.2], 0.0), None, &[], 26, &mut out);
+        b.build(
+            &path,
+            &hover_state([0.0, 0.0, -1.2], 0.0),
+            None,
+            &[],
+            26,
+            &mut out,
+        );
         assert!(out.iter().all(|r| r.alpha_rad == 0.0));
         let dir = 3f64.atan2(4.0);
         assert!((out[0].yaw_rad - dir).abs() < 1e-12 && (out[0].path_dir_rad - dir).abs() < 1e-12);

@@ -48,7 +48,10 @@ impl Path {
         if waypoints_m.is_empty() {
             return Err(ReferenceError::EmptyPath);
         }
-        if let Some(i) = waypoints_m.iter().position(|w| w.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = waypoints_m
+            .iter()
+            .position(|w| w.iter().any(|v| !v.is_finite()))
+        {
             return Err(ReferenceError::NonFinite { index: i });
         }
         let pts: Vec<[f64; 3]> = waypoints_m.iter().map(|w| [w[0], w[1], -w[2]]).collect();
@@ -56,7 +59,9 @@ impl Path {
         for w in pts.windows(2) {
             let h = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
             let v = (w[1][2] - w[0][2]).abs();
-            let dt = (h / speeds.horizontal_mps).max(v / speeds.vertical_mps).max(1e-9);
+            let dt = (h / speeds.horizontal_mps)
+                .max(v / speeds.vertical_mps)
+                .max(1e-9);
             t.push(t.last().copied().unwrap_or(0.0) + dt);
         }
         Ok(Self { pts, t })
@@ -66,14 +71,26 @@ impl Path {
     ///
     /// # Errors
     /// A malformed line (with its 1-based number), too few columns, or an empty path.
-    pub fn from_csv(text: &str, file: &FsPath, fmt: CsvFormat, speeds: Speeds) -> Result<Self, ReferenceError> {
+    pub fn from_csv(
+        text: &str,
+        file: &FsPath,
+        fmt: CsvFormat,
+        speeds: Speeds,
+    ) -> Result<Self, ReferenceError> {
         let mut wps = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
-            if line.is_empty() || line.starts_with('#') || (i == 0 && line.chars().any(|c| c.is_ascii_alphabetic())) {
+            if line.is_empty()
+                || line.starts_with('#')
+                || (i == 0 && line.chars().any(|c| c.is_ascii_alphabetic()))
+            {
                 continue;
             }
-            let bad = |msg: &str| ReferenceError::Csv { file: file.display().to_string(), line: i + 1, msg: msg.into() };
+            let bad = |msg: &str| ReferenceError::Csv {
+                file: file.display().to_string(),
+                line: i + 1,
+                msg: msg.into(),
+            };
             let v: Vec<f64> = line
                 .split(',')
                 .map(|c| c.trim().parse::<f64>())
@@ -114,7 +131,9 @@ impl Path {
             } else {
                 0.0
             };
-            let dist2: f64 = (0..3).map(|i| (w[0][i] + frac * d[i] - p_ned_m[i]).powi(2)).sum();
+            let dist2: f64 = (0..3)
+                .map(|i| (w[0][i] + frac * d[i] - p_ned_m[i]).powi(2))
+                .sum();
             if dist2 <= best.0 + 1e-12 {
                 best = (dist2, self.t[k] + frac * (self.t[k + 1] - self.t[k]));
             }
@@ -126,7 +145,11 @@ impl Path {
     pub fn sample(&self, t_s: f64) -> PathSample {
         let n = self.pts.len();
         if n == 1 {
-            return PathSample { p_ned_m: self.pts[0], dir_rad: 0.0, at_goal: true };
+            return PathSample {
+                p_ned_m: self.pts[0],
+                dir_rad: 0.0,
+                at_goal: true,
+            };
         }
         let k = self.t.partition_point(|&tk| tk <= t_s).clamp(1, n - 1) - 1;
         let (a, b) = (self.pts[k], self.pts[k + 1]);
@@ -142,7 +165,12 @@ impl Path {
     fn leg_dir(&self, k: usize) -> f64 {
         (0..=k)
             .rev()
-            .map(|j| (self.pts[j + 1][0] - self.pts[j][0], self.pts[j + 1][1] - self.pts[j][1]))
+            .map(|j| {
+                (
+                    self.pts[j + 1][0] - self.pts[j][0],
+                    self.pts[j + 1][1] - self.pts[j][1],
+                )
+            })
             .find(|(dn, de)| dn.hypot(*de) > 1e-9)
             .map_or(0.0, |(dn, de)| de.atan2(dn))
     }
@@ -152,7 +180,10 @@ impl Path {
 mod tests {
     use super::*;
 
-    const SPEEDS: Speeds = Speeds { horizontal_mps: 0.2, vertical_mps: 0.5 };
+    const SPEEDS: Speeds = Speeds {
+        horizontal_mps: 0.2,
+        vertical_mps: 0.5,
+    };
 
     #[test]
     fn samples_at_nominal_speed_and_holds_the_end() {
@@ -192,7 +223,13 @@ mod tests {
         let text = "north_m,east_m,altitude_m\n0,0,1\n1,x,1\n";
         let e = Path::from_csv(text, FsPath::new("w.csv"), CsvFormat::Ned, SPEEDS).unwrap_err();
         assert!(e.to_string().starts_with("w.csv:3: "), "{e}");
-        let e = Path::from_csv("north_m,east_m,altitude_m\n", FsPath::new("w.csv"), CsvFormat::Ned, SPEEDS).unwrap_err();
+        let e = Path::from_csv(
+            "north_m,east_m,altitude_m\n",
+            FsPath::new("w.csv"),
+            CsvFormat::Ned,
+            SPEEDS,
+        )
+        .unwrap_err();
         assert!(matches!(e, ReferenceError::EmptyPath));
     }
 }

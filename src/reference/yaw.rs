@@ -24,7 +24,13 @@ pub fn axis_near(psi: f64, near: f64) -> f64 {
 /// spaced `dt_s` apart: ψ_j = atan2(Δeast, Δnorth) of successive nodes as a travel axis —
 /// held while the planned speed is below `hold_speed_mps`, the half turn nearer the previous
 /// node's reference chosen, continuous from `current_yaw_rad` — and ψ_N = ψ_{N−1}.
-pub fn travel_axis(plan_ne_m: &[[f64; 2]], dt_s: f64, hold_speed_mps: f64, current_yaw_rad: f64, out: &mut [f64]) {
+pub fn travel_axis(
+    plan_ne_m: &[[f64; 2]],
+    dt_s: f64,
+    hold_speed_mps: f64,
+    current_yaw_rad: f64,
+    out: &mut [f64],
+) {
     let mut prev = current_yaw_rad;
     for (j, o) in out.iter_mut().enumerate() {
         if let (Some(a), Some(b)) = (plan_ne_m.get(j), plan_ne_m.get(j + 1)) {
@@ -54,7 +60,9 @@ mod tests {
     #[test]
     fn stays_continuous_across_plus_minus_pi() {
         // GIVEN a plan heading south-west-ish, crossing the ±π line, from yaw 3.1
-        let plan: Vec<[f64; 2]> = (0..6).map(|k| [-0.05 * k as f64, 0.002 * (k as f64 - 2.5).powi(3)]).collect();
+        let plan: Vec<[f64; 2]> = (0..6)
+            .map(|k| [-0.05 * k as f64, 0.002 * (k as f64 - 2.5).powi(3)])
+            .collect();
         let mut out = [0.0; 6];
         travel_axis(&plan, 0.1, 0.05, 3.1, &mut out);
         for w in out.windows(2) {

@@ -1,0 +1,366 @@
+//! `Planner::step`: the one boundary between the planner and the rest of the program.
+//!
+//! Each cycle: validate the input; warm start from the previous plan shifted by the elapsed
+//! stages (cold start: every state = the measured state, every input = hover, as the acados
+//! yardstick of DESIGN.md §8); build the references; run the SQP under the time budget. A failed
+//! or unusable solve flies the previous plan shifted; after K consecutive failures a braking and
+//! hold plan. The output is always finite, and nothing here panics on any input.
+
+use super::ocp::{CostSplit, Ocp};
+use super::qp::QpData;
+use super::sqp::{Deadline, Sqp, SqpSettings, SqpStatus};
+use super::Clock;
+use crate::config::Config;
+use crate::model::{hover_input, ix, Input, State, VehicleParams, NU, NX};
+use crate::perception::Segment;
+use crate::reference::{Path, ReferenceBuilder, StageRef};
+
+/// What the planner is given each cycle.
+pub struct PlannerInput<'a> {
+    /// The state estimate (configuration frame, NED).
+    pub state: State,
+    /// Obstacle segments in the world frame.
+    pub segments: &'a [Segment],
+    /// Reference waypoints [north, east, altitude], m.
+    pub reference: &'a [[f64; 3]],
+    /// Time of the state estimate, s (monotonic).
+    pub time_s: f64,
+    /// Wall clock for the time budget and the phase timings.
+    pub clock: &'a dyn Clock,
+}
+
+/// How a cycle ended.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub enum PlanStatus {
+    Converged,
+    MaxIterations,
+    TimeBudget,
+    /// The QP (or the solve) failed; the previous plan, shifted, is flown.
+    QpFailed {
+        error: String,
+    },
+    /// K consecutive failures, or a failure with no previous plan: a braking/hold plan.
+    Fallback {
+        reason: String,
+    },
+}
+
+impl PlanStatus {
+    /// A new optimized plan came out of this cycle.
+    pub fn is_success(&self) -> bool {
+        matches!(
+            self,
+            Self::Converged | Self::MaxIterations | Self::TimeBudget
+        )
+    }
+}
+
+/// Invalid input: rejected, and the next valid input is planned normally.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlannerError {
+    #[error("state component {index} is not finite")]
+    NonFiniteState { index: usize },
+    #[error("invalid reference: {0}")]
+    Reference(#[from] crate::reference::ReferenceError),
+    #[error("time {0} is not finite")]
+    NonFiniteTime(f64),
+}
+
+/// The planned trajectory: N + 1 states and N inputs at t_s[k] = time + k·dt.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub t_s: Vec<f64>,
+    pub x: Vec<State>,
+    pub u: Vec<Input>,
+}
+
+/// Wall-clock time per phase, ms.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Timings {
+    pub reference_ms: f64,
+    pub linearize_ms: f64,
+    pub qp_ms: f64,
+    pub line_search_ms: f64,
+    pub total_ms: f64,
+}
+
+/// The result of one cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerOutput {
+    pub status: PlanStatus,
+    pub plan: Plan,
+    pub iterations: usize,
+    pub qp_iterations: u32,
+    pub timings: Timings,
+    pub cost: CostSplit,
+    pub stationarity: f64,
+    pub feasibility: f64,
+    /// The references the plan tracked.
+    pub references: Vec<StageRef>,
+}
+
+/// The planner and all its buffers, built once from the config.
+pub struct Planner {
+    ocp: Ocp,
+    sqp: Sqp,
+    refs: ReferenceBuilder,
+    stage_refs: Vec<StageRef>,
+    x: Vec<State>,
+    u: Vec<Input>,
+    guess_x: Vec<State>,
+    guess_u: Vec<Input>,
+    have_plan: bool,
+    last_time_s: f64,
+    failures: usize,
+    fallback_after: usize,
+    brake_decel_mps2: f64,
+    budget_s: f64,
+    path: Option<(Vec<[f64; 3]>, Path)>,
+    failed_qp: Option<QpData>,
+    prm: VehicleParams,
+}
+
+impl Planner {
+    pub fn new(cfg: &Config) -> Self {
+        let prm = VehicleParams::from(&cfg.vehicle);
+        let m = &cfg.mpc;
+        let ocp = Ocp::new(&prm, m, &cfg.cost, m.tilt_max_deg.to_radians());
+        let settings = SqpSettings {
+            max_iterations: m.max_sqp_iterations,
+            rti: m.rti,
+            stationarity_tol: m.stationarity_tol,
+            feasibility_tol: m.feasibility_tol,
+            acceptable_feasibility_tol: m.acceptable_feasibility_tol,
+            levenberg: m.levenberg_marquardt,
+        };
+        let sqp = Sqp::new(&ocp, settings, m.qp_max_iterations);
+        let n = m.horizon_steps;
+        Self {
+            refs: ReferenceBuilder::new(&cfg.reference, &prm, m.dt_s),
+            stage_refs: Vec::with_capacity(n + 1),
+            x: vec![[0.0; NX]; n + 1],
+            u: vec![[0.0; NU]; n],
+            guess_x: vec![[0.0; NX]; n + 1],
+            guess_u: vec![[0.0; NU]; n],
+            have_plan: false,
+            last_time_s: 0.0,
+            failures: 0,
+            fallback_after: cfg.safety.fallback_after_failures,
+            brake_decel_mps2: cfg.safety.brake_decel_mps2,
+            budget_s: m.time_budget_ms / 1000.0,
+            path: None,
+            failed_qp: None,
+            prm,
+            ocp,
+            sqp,
+        }
+    }
+
+    /// Horizon length N.
+    pub fn horizon(&self) -> usize {
+        self.ocp.n
+    }
+
+    /// Forgets the previous plan: the next step is a cold start.
+    pub fn reset(&mut self) {
+        self.have_plan = false;
+        self.failures = 0;
+    }
+
+    /// The data of the last QP that failed, for writing it out (the core does no I/O).
+    pub fn take_failed_qp(&mut self) -> Option<QpData> {
+        self.failed_qp.take()
+    }
+
+    /// Plans one cycle.
+    ///
+    /// # Errors
+    /// A non-finite state or time, or an empty or non-finite reference: nothing is planned,
+    /// the planner's memory is untouched, and the next valid input is planned normally.
+    pub fn step(&mut self, input: &PlannerInput) -> Result<PlannerOutput, PlannerError> {
+        let t_start = input.clock.now_s();
+        if let Some(index) = input.state.iter().position(|v| !v.is_finite()) {
+            return Err(PlannerError::NonFiniteState { index });
+        }
+        if !input.time_s.is_finite() {
+            return Err(PlannerError::NonFiniteTime(input.time_s));
+        }
+        self.update_path(input.reference)?;
+        let warm = self.warm_start(&input.state, input.time_s);
+        self.guess_x.copy_from_slice(&self.x);
+        self.guess_u.copy_from_slice(&self.u);
+        let path = &self.path.as_ref().expect("set by update_path").1;
+        let guess = warm.then_some(&self.x[..]);
+        self.refs.build(
+            path,
+            &input.state,
+            guess,
+            input.segments,
+            self.ocp.n + 1,
+            &mut self.stage_refs,
+        );
+        self.ocp.obstacle.set_segments(input.segments);
+        let t_ref = input.clock.now_s();
+        let deadline = t_start + self.budget_s;
+        let deadline = Deadline {
+            clock: input.clock,
+            at_s: deadline,
+        };
+        let rep = self.sqp.solve(
+            &mut self.ocp,
+            &input.state,
+            &self.stage_refs,
+            &mut self.x,
+            &mut self.u,
+            deadline,
+        );
+        let finite = self
+            .x
+            .iter()
+            .flatten()
+            .chain(self.u.iter().flatten())
+            .all(|v| v.is_finite());
+        let status = match (&rep.status, rep.acceptable && finite) {
+            (SqpStatus::Converged, true) => PlanStatus::Converged,
+            (SqpStatus::MaxIterations, true) => PlanStatus::MaxIterations,
+            (SqpStatus::TimeBudget, true) => PlanStatus::TimeBudget,
+            (SqpStatus::QpFailed(e), _) => self.fail(warm, &input.state, e.to_string()),
+            (s, _) => self.fail(
+                warm,
+                &input.state,
+                format!("{s:?} with dynamics defect {:.2e}", rep.feasibility),
+            ),
+        };
+        if status.is_success() {
+            self.failures = 0;
+        }
+        self.have_plan = true;
+        self.last_time_s = input.time_s;
+        let t_end = input.clock.now_s();
+        let ms = |s: f64| s * 1000.0;
+        Ok(PlannerOutput {
+            plan: Plan {
+                t_s: (0..=self.ocp.n)
+                    .map(|k| input.time_s + k as f64 * self.ocp.dt_s)
+                    .collect(),
+                x: self.x.clone(),
+                u: self.u.clone(),
+            },
+            status,
+            iterations: rep.iterations,
+            qp_iterations: rep.qp_iterations,
+            timings: Timings {
+                reference_ms: ms(t_ref - t_start),
+                linearize_ms: ms(rep.times.linearize_s),
+                qp_ms: ms(rep.times.qp_s),
+                line_search_ms: ms(rep.times.line_search_s),
+                total_ms: ms(t_end - t_start),
+            },
+            cost: if finite {
+                rep.cost
+            } else {
+                CostSplit::default()
+            },
+            stationarity: rep.stationarity,
+            feasibility: rep.feasibility,
+            references: self.stage_refs.clone(),
+        })
+    }
+
+    fn update_path(&mut self, wps: &[[f64; 3]]) -> Result<(), PlannerError> {
+        if self.path.as_ref().is_some_and(|(w, _)| w.as_slice() == wps) {
+            return Ok(());
+        }
+        let p = Path::new(wps, self.refs.speeds())?;
+        self.path = Some((wps.to_vec(), p));
+        Ok(())
+    }
+
+    /// Shifts the previous plan by the elapsed stages (true), or lays the cold guess (false).
+    fn warm_start(&mut self, x0: &State, t_s: f64) -> bool {
+        let n = self.ocp.n;
+        let shift = ((t_s - self.last_time_s) / self.ocp.dt_s).round();
+        let warm = self.have_plan && shift >= 0.0 && shift <= n as f64;
+        if warm {
+            // Stage k of the new plan is stage k + s of the old one; past the old horizon,
+            // hold the last input and integrate the model.
+            let s = shift as usize;
+            let last_u = self.u[n - 1];
+            self.x.rotate_left(s);
+            self.u.rotate_left(s % n);
+            for k in (n - s.min(n))..n {
+                self.u[k] = last_u;
+            }
+            for k in (n + 1 - s)..=n {
+                self.x[k] = self.ocp.disc.step(&self.x[k - 1], &last_u);
+            }
+        } else {
+            self.x.fill(*x0);
+            self.u.fill(hover_input(&self.prm));
+        }
+        self.x[0] = *x0;
+        if !self
+            .x
+            .iter()
+            .flatten()
+            .chain(self.u.iter().flatten())
+            .all(|v| v.is_finite())
+        {
+            self.x.fill(*x0);
+            self.u.fill(hover_input(&self.prm));
+        }
+        self.ocp.bounds.clamp(&mut self.x, &mut self.u);
+        warm
+    }
+
+    /// A failed cycle: fly the shifted previous plan, or brake and hold after K failures.
+    fn fail(&mut self, warm: bool, x0: &State, error: String) -> PlanStatus {
+        self.failed_qp = Some(self.sqp.qp.data());
+        self.failures += 1;
+        if warm && self.failures < self.fallback_after {
+            self.x.copy_from_slice(&self.guess_x);
+            self.u.copy_from_slice(&self.guess_u);
+            return PlanStatus::QpFailed { error };
+        }
+        self.hold_plan(x0);
+        let why = if warm {
+            format!("{} consecutive failures; last: {error}", self.failures)
+        } else {
+            format!("no previous plan; {error}")
+        };
+        PlanStatus::Fallback { reason: why }
+    }
+
+    /// Brake along the current velocity at `brake_decel_mps2`, then hold; yaw and joint angle
+    /// held (never unfold inside a slot), level attitude, hover inputs.
+    fn hold_plan(&mut self, x0: &State) {
+        let v = [x0[ix::VN], x0[ix::VE], x0[ix::VD]];
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let t_stop = if self.brake_decel_mps2 > 0.0 {
+            speed / self.brake_decel_mps2
+        } else {
+            0.0
+        };
+        let alpha = x0[ix::ALPHA].clamp(0.0, self.prm.joint_max_rad);
+        for (k, xk) in self.x.iter_mut().enumerate() {
+            let t = (k as f64 * self.ocp.dt_s).min(t_stop);
+            // Distance along v under constant deceleration; velocity falls linearly to 0.
+            let frac = if t_stop > 0.0 {
+                t - 0.5 * t * t / t_stop
+            } else {
+                0.0
+            };
+            let vf = if t_stop > 0.0 { 1.0 - t / t_stop } else { 0.0 };
+            let mut s = [0.0; NX];
+            for i in 0..3 {
+                s[i] = x0[i] + v[i] * frac;
+                s[3 + i] = v[i] * vf;
+            }
+            s[ix::YAW] = x0[ix::YAW];
+            s[ix::ALPHA] = alpha;
+            *xk = s;
+        }
+        self.x[0] = *x0;
+        self.u.fill(hover_input(&self.prm));
+    }
+}

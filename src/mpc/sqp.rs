@@ -1,0 +1,254 @@
+//! Gauss–Newton SQP over the multiple-shooting OCP (DESIGN.md §8).
+//!
+//! Each iteration: (1) linearize the dynamics (exact RK4 Jacobians) and the cost (Gauss–Newton
+//! for the least-squares terms, clipped exact obstacle Hessian, Levenberg–Marquardt term);
+//! (2) stop if the KKT residual of the current iterate, measured with the last QP's multipliers,
+//! is within tolerance; (3) solve the QP with Clarabel; (4) globalize with a backtracking line
+//! search on the ℓ1 merit φ(z) = f(z) + ρ‖c(z)‖₁, whose penalty ρ tracks the QP's dynamics
+//! multipliers (ρ ≥ 1.1‖λ‖∞ makes the QP step a descent direction of φ). Input and state
+//! bounds are linear, so every step length in [0, 1] keeps them. With RTI one QP is solved
+//! and its full step taken.
+
+use super::ocp::{CostSplit, Ocp};
+use super::qp::{u_off, x_off, Qp, QpError};
+use super::Clock;
+use crate::model::{Input, Linearization, State, NU, NX};
+use crate::reference::StageRef;
+
+/// When the SQP must stop: `at_s` on `clock`.
+#[derive(Clone, Copy)]
+pub struct Deadline<'a> {
+    pub clock: &'a dyn Clock,
+    pub at_s: f64,
+}
+
+/// Tunables of the SQP loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqpSettings {
+    pub max_iterations: usize,
+    pub rti: bool,
+    pub stationarity_tol: f64,
+    pub feasibility_tol: f64,
+    /// An iterate whose largest dynamics defect is below this may be flown when the budget or
+    /// the iteration cap stops the loop.
+    pub acceptable_feasibility_tol: f64,
+    pub levenberg: f64,
+}
+
+/// How the SQP loop ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SqpStatus {
+    Converged,
+    /// The iteration cap, or no step length giving descent, stopped the loop first.
+    MaxIterations,
+    /// The wall-clock budget stopped the loop.
+    TimeBudget,
+    QpFailed(QpError),
+}
+
+/// Wall-clock time per phase, s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PhaseTimes {
+    pub linearize_s: f64,
+    pub qp_s: f64,
+    pub line_search_s: f64,
+}
+
+/// The outcome of one solve; the trajectory is updated in place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqpReport {
+    pub status: SqpStatus,
+    pub iterations: usize,
+    pub qp_iterations: u32,
+    pub stationarity: f64,
+    pub feasibility: f64,
+    /// The returned iterate is dynamically consistent enough to fly.
+    pub acceptable: bool,
+    pub cost: CostSplit,
+    pub times: PhaseTimes,
+}
+
+/// The SQP workspace, allocated once per horizon.
+pub struct Sqp {
+    pub settings: SqpSettings,
+    pub qp: Qp,
+    lin: Vec<Linearization>,
+    trial_x: Vec<State>,
+    trial_u: Vec<Input>,
+    rho: f64,
+}
+
+impl Sqp {
+    pub fn new(ocp: &Ocp, settings: SqpSettings, qp_max_iter: u32) -> Self {
+        let n = ocp.n;
+        let zero = ocp.disc.linearize(&[0.0; NX], &[0.0; NU]);
+        Self {
+            settings,
+            qp: Qp::new(n, &ocp.bounds, qp_max_iter),
+            lin: vec![zero; n],
+            trial_x: vec![[0.0; NX]; n + 1],
+            trial_u: vec![[0.0; NU]; n],
+            rho: 1.0,
+        }
+    }
+
+    fn linearize(
+        &mut self,
+        ocp: &mut Ocp,
+        x0: &State,
+        x: &[State],
+        u: &[Input],
+        refs: &[StageRef],
+    ) {
+        let lm = self.settings.levenberg;
+        for k in 0..ocp.n {
+            self.lin[k] = ocp.disc.linearize(&x[k], &u[k]);
+            self.qp.set_dynamics(k, &self.lin[k], &x[k + 1]);
+            let d = ocp.stage_derivs(k, &x[k], Some(&u[k]), &refs[k]);
+            self.qp.set_stage(k, &d, lm);
+        }
+        let d = ocp.stage_derivs(ocp.n, &x[ocp.n], None, &refs[ocp.n]);
+        self.qp.set_stage(ocp.n, &d, lm);
+        self.qp.set_initial_and_bounds(x0, x, u);
+    }
+
+    fn merit(
+        &self,
+        ocp: &mut Ocp,
+        x0: &State,
+        x: &[State],
+        u: &[Input],
+        refs: &[StageRef],
+    ) -> (f64, f64) {
+        let f = ocp.cost(x, u, refs).total();
+        let (l1, _) = ocp.defects(x0, x, u);
+        (f + self.rho * l1, l1)
+    }
+
+    /// Runs the SQP from the iterate (x, u), which must lie inside the bounds, until the KKT
+    /// tolerances, the iteration cap or the deadline stop it.
+    pub fn solve(
+        &mut self,
+        ocp: &mut Ocp,
+        x0: &State,
+        refs: &[StageRef],
+        x: &mut [State],
+        u: &mut [Input],
+        deadline: Deadline,
+    ) -> SqpReport {
+        let (clock, deadline_s) = (deadline.clock, deadline.at_s);
+        let mut times = PhaseTimes::default();
+        let mut qp_iterations = 0;
+        let mut iterations = 0;
+        let mut stationarity = f64::INFINITY;
+        let mut have_duals = false;
+        let max_iter = if self.settings.rti {
+            1
+        } else {
+            self.settings.max_iterations.max(1)
+        };
+        let mut last_iter_s: f64 = 0.0;
+        let status = loop {
+            let t0 = clock.now_s();
+            self.linearize(ocp, x0, x, u, refs);
+            let t1 = clock.now_s();
+            times.linearize_s += t1 - t0;
+            let (_, feas) = ocp.defects(x0, x, u);
+            if have_duals {
+                stationarity = self.qp.stationarity(&self.qp.duals);
+                if stationarity <= self.settings.stationarity_tol
+                    && feas <= self.settings.feasibility_tol
+                {
+                    break SqpStatus::Converged;
+                }
+            }
+            if iterations >= max_iter {
+                break SqpStatus::MaxIterations;
+            }
+            if iterations > 0 && t1 + last_iter_s > deadline_s {
+                break SqpStatus::TimeBudget;
+            }
+            let r = self.qp.solve();
+            let t2 = clock.now_s();
+            times.qp_s += t2 - t1;
+            qp_iterations += self.qp.iterations;
+            if let Err(e) = r {
+                break SqpStatus::QpFailed(e);
+            }
+            have_duals = true;
+            iterations += 1;
+            let accepted = self.line_search(ocp, x0, refs, x, u);
+            let t3 = clock.now_s();
+            times.line_search_s += t3 - t2;
+            last_iter_s = t3 - t0;
+            if !accepted {
+                break SqpStatus::MaxIterations;
+            }
+        };
+        let (_, feasibility) = ocp.defects(x0, x, u);
+        SqpReport {
+            acceptable: feasibility <= self.settings.acceptable_feasibility_tol
+                && !matches!(status, SqpStatus::QpFailed(_)),
+            status,
+            iterations,
+            qp_iterations,
+            stationarity,
+            feasibility,
+            cost: ocp.cost(x, u, refs),
+            times,
+        }
+    }
+
+    /// Backtracking on the ℓ1 merit along the QP step; returns false when no step length
+    /// gives sufficient decrease (the iterate is then left unchanged).
+    fn line_search(
+        &mut self,
+        ocp: &mut Ocp,
+        x0: &State,
+        refs: &[StageRef],
+        x: &mut [State],
+        u: &mut [Input],
+    ) -> bool {
+        let m_eq = self.qp.m_eq();
+        let lam = self.qp.duals[..m_eq]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        self.rho = self.rho.max(1.1 * lam + 1e-3);
+        let (phi0, l1) = self.merit(ocp, x0, x, u, refs);
+        let grad_dot: f64 = self
+            .qp
+            .q
+            .iter()
+            .zip(&self.qp.step)
+            .map(|(g, d)| g * d)
+            .sum();
+        let slope = grad_dot - self.rho * l1;
+        // Round-off allowance: a (near) zero step at a stationary point must be accepted.
+        let slack = 1e-12 * (1.0 + phi0.abs());
+        let mut alpha = 1.0;
+        let tries = if self.settings.rti { 1 } else { 8 };
+        for _ in 0..tries {
+            self.trial(alpha, x, u);
+            let (phi, _) = self.merit(ocp, x0, &self.trial_x, &self.trial_u, refs);
+            if self.settings.rti || phi <= phi0 + 1e-4 * alpha * slope.min(0.0) + slack {
+                x.copy_from_slice(&self.trial_x);
+                u.copy_from_slice(&self.trial_u);
+                return true;
+            }
+            alpha *= 0.5;
+        }
+        false
+    }
+
+    fn trial(&mut self, alpha: f64, x: &[State], u: &[Input]) {
+        let d = &self.qp.step;
+        for (k, xk) in x.iter().enumerate() {
+            let o = x_off(k);
+            self.trial_x[k] = std::array::from_fn(|i| xk[i] + alpha * d[o + i]);
+        }
+        for (k, uk) in u.iter().enumerate() {
+            let o = u_off(k);
+            self.trial_u[k] = std::array::from_fn(|i| uk[i] + alpha * d[o + i]);
+        }
+    }
+}

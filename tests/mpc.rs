@@ -1,0 +1,356 @@
+//! The MPC end to end through `Planner::step` (run with `cargo test --release`).
+//! No test here depends on this machine's speed: budgets are generous or the clock is fake.
+
+use morphoplan::config::Config;
+use morphoplan::model::footprint::Footprint;
+use morphoplan::model::{hover_state, ix, State, VehicleParams};
+use morphoplan::mpc::{Clock, PlanStatus, Planner, PlannerError, PlannerInput, PlannerOutput};
+use morphoplan::perception::Segment;
+use std::cell::Cell;
+use std::f64::consts::FRAC_PI_2;
+
+/// A clock that advances a fixed amount each time it is read.
+struct FakeClock {
+    t: Cell<f64>,
+    tick_s: f64,
+}
+
+impl Clock for FakeClock {
+    fn now_s(&self) -> f64 {
+        let t = self.t.get();
+        self.t.set(t + self.tick_s);
+        t
+    }
+}
+
+fn config(n: usize) -> Config {
+    let mut cfg = Config::default();
+    cfg.mpc.horizon_steps = n;
+    cfg.mpc.max_sqp_iterations = 50;
+    cfg.mpc.time_budget_ms = 10_000.0; // never binding: these tests judge solutions, not speed
+    cfg
+}
+
+fn plan(
+    planner: &mut Planner,
+    x: State,
+    segs: &[Segment],
+    wps: &[[f64; 3]],
+    t: f64,
+) -> PlannerOutput {
+    let clock = FakeClock {
+        t: Cell::new(0.0),
+        tick_s: 0.0,
+    };
+    planner
+        .step(&PlannerInput {
+            state: x,
+            segments: segs,
+            reference: wps,
+            time_s: t,
+            clock: &clock,
+        })
+        .expect("valid input")
+}
+
+/// narrow_window as a LiDAR south of it sees it: the wall faces and the slot's sides.
+fn window_segments() -> Vec<Segment> {
+    let (s, n) = (1.273, 1.527);
+    let (w, e) = (0.15875, 0.4128);
+    vec![
+        Segment {
+            start_m: [s, w],
+            end_m: [s, 5.4],
+            cluster: 0,
+        },
+        Segment {
+            start_m: [s, -5.4],
+            end_m: [s, -w],
+            cluster: 1,
+        },
+        Segment {
+            start_m: [s, w],
+            end_m: [n, w],
+            cluster: 0,
+        },
+        Segment {
+            start_m: [s, -w],
+            end_m: [n, -w],
+            cluster: 1,
+        },
+        Segment {
+            start_m: [n, w],
+            end_m: [n, e],
+            cluster: 0,
+        },
+        Segment {
+            start_m: [n, -e],
+            end_m: [n, -w],
+            cluster: 1,
+        },
+    ]
+}
+
+fn point_seg(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
+}
+
+/// Smallest clearance of the footprint (prop discs, and the arm bars sampled) to the segments.
+fn footprint_clearance(x: &State, segs: &[Segment]) -> f64 {
+    let prm = VehicleParams::default();
+    let fp = Footprint::at(&prm, [x[ix::PN], x[ix::PE]], x[ix::YAW], x[ix::ALPHA]);
+    let mut best = f64::INFINITY;
+    for s in segs {
+        for r in fp.rotors_m {
+            best = best.min(point_seg(r, s.start_m, s.end_m) - prm.prop_radius_m);
+        }
+        for arm in fp.arms_m {
+            for i in 0..=20 {
+                let t = i as f64 / 20.0;
+                let p = [
+                    arm[0][0] + t * (arm[1][0] - arm[0][0]),
+                    arm[0][1] + t * (arm[1][1] - arm[0][1]),
+                ];
+                best = best.min(point_seg(p, s.start_m, s.end_m));
+            }
+        }
+    }
+    best
+}
+
+fn assert_within_bounds(out: &PlannerOutput, cfg: &Config) {
+    let v = &cfg.vehicle;
+    let tilt = cfg.mpc.tilt_max_deg.to_radians() + 1e-6;
+    for u in &out.plan.u {
+        for t in &u[..4] {
+            assert!(
+                *t >= v.thrust_min_n - 1e-6 && *t <= v.thrust_max_n + 1e-6,
+                "thrust {t}"
+            );
+        }
+        assert!(u[4].abs() <= v.joint_torque_max_nm + 1e-6);
+    }
+    for x in &out.plan.x[1..] {
+        assert!(x[ix::ROLL].abs() <= tilt && x[ix::PITCH].abs() <= tilt);
+        assert!(x[ix::ALPHA] >= -1e-6 && x[ix::ALPHA] <= v.joint_max_rad + 1e-6);
+        assert!(x[ix::ALPHA_DOT].abs() <= v.servo_rate_max_radps + 1e-6);
+    }
+}
+
+#[test]
+fn hover_stays_hover() {
+    let cfg = config(25);
+    let mut p = Planner::new(&cfg);
+    let x0 = hover_state([0.5, -0.3, -1.2], 0.4);
+    let out = plan(&mut p, x0, &[], &[[0.5, -0.3, 1.2]], 0.0);
+    assert_eq!(out.status, PlanStatus::Converged, "{out:?}");
+    for x in &out.plan.x {
+        assert!(
+            (x[0] - 0.5).abs() < 1e-3 && (x[1] + 0.3).abs() < 1e-3 && (x[2] + 1.2).abs() < 1e-3
+        );
+        assert!(x[ix::ALPHA].abs() < 1e-3);
+    }
+}
+
+#[test]
+fn position_step_converges_within_bounds_and_tolerance() {
+    let cfg = config(25);
+    let mut p = Planner::new(&cfg);
+    let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    let out = plan(&mut p, x0, &[], &[[0.0, 0.0, 1.2], [1.0, 0.5, 1.5]], 0.0);
+    assert_eq!(
+        out.status,
+        PlanStatus::Converged,
+        "{:?} after {} iterations",
+        out.status,
+        out.iterations
+    );
+    assert!(
+        out.stationarity <= cfg.mpc.stationarity_tol && out.feasibility <= cfg.mpc.feasibility_tol
+    );
+    assert_within_bounds(&out, &cfg);
+    // It moves towards the reference: north and up.
+    let end = out.plan.x[25];
+    assert!(end[0] > 0.1 && end[2] < -1.2, "{end:?}");
+}
+
+#[test]
+fn horizon_of_fifty_works() {
+    let cfg = config(50);
+    let mut p = Planner::new(&cfg);
+    let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    let out = plan(&mut p, x0, &[], &[[0.0, 0.0, 1.2], [2.0, 0.0, 1.2]], 0.0);
+    assert_eq!(out.status, PlanStatus::Converged);
+    assert_eq!(
+        (out.plan.x.len(), out.plan.u.len(), out.plan.t_s.len()),
+        (51, 50, 51)
+    );
+    assert_within_bounds(&out, &cfg);
+}
+
+/// Closed loop on the model itself (perfect prediction): fly the first stage of each plan.
+fn fly_window(crf: bool, cycles: usize) -> (Vec<PlannerOutput>, Vec<State>) {
+    let mut cfg = config(25);
+    cfg.cost.crf = crf;
+    let mut p = Planner::new(&cfg);
+    let wps = [[-1.5, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let segs = window_segments();
+    let mut x = hover_state([0.6, 0.0, -1.2], 0.0);
+    x[ix::VN] = 0.2;
+    let mut outs = Vec::new();
+    let mut xs = vec![x];
+    for c in 0..cycles {
+        let out = plan(&mut p, x, &segs, &wps, c as f64 * 0.1);
+        x = out.plan.x[1];
+        xs.push(x);
+        outs.push(out);
+    }
+    (outs, xs)
+}
+
+#[test]
+fn window_plan_folds_and_threads_the_slot_without_touching() {
+    let (outs, xs) = fly_window(true, 60);
+    let segs = window_segments();
+    for (c, out) in outs.iter().enumerate() {
+        assert!(out.status.is_success(), "cycle {c}: {:?}", out.status);
+        for x in &out.plan.x {
+            let clr = footprint_clearance(x, &segs);
+            assert!(
+                clr > 0.0,
+                "cycle {c}: planned footprint touches the wall ({clr:.4} m) at {x:?}"
+            );
+        }
+    }
+    // The flown states pass the slot folded.
+    let inside: Vec<&State> = xs
+        .iter()
+        .filter(|x| x[0] > 1.273 - 0.05 && x[0] < 1.527 + 0.05)
+        .collect();
+    assert!(
+        !inside.is_empty(),
+        "never reached the slot: last {:?}",
+        xs.last()
+    );
+    for x in inside {
+        assert!(
+            x[ix::ALPHA] > FRAC_PI_2 - 0.15,
+            "not folded in the slot: {x:?}"
+        );
+        assert!(x[1].abs() < 0.08);
+    }
+}
+
+#[test]
+fn baseline_cost_does_not_enter_the_slot() {
+    let (outs, _) = fly_window(false, 30);
+    for out in &outs {
+        for x in &out.plan.x {
+            assert!(x[0] < 1.273, "baseline planned into the slot: {x:?}");
+        }
+    }
+}
+
+#[test]
+fn invalid_input_is_rejected_and_the_next_is_planned() {
+    let cfg = config(25);
+    let mut p = Planner::new(&cfg);
+    let clock = FakeClock {
+        t: Cell::new(0.0),
+        tick_s: 0.0,
+    };
+    let mut bad = hover_state([0.0, 0.0, -1.2], 0.0);
+    bad[ix::VE] = f64::NAN;
+    let wps = [[0.0, 0.0, 1.2], [1.0, 0.0, 1.2]];
+    let e = p.step(&PlannerInput {
+        state: bad,
+        segments: &[],
+        reference: &wps,
+        time_s: 0.0,
+        clock: &clock,
+    });
+    assert_eq!(
+        e.unwrap_err(),
+        PlannerError::NonFiniteState { index: ix::VE }
+    );
+    let e = p.step(&PlannerInput {
+        state: hover_state([0.0; 3], 0.0),
+        segments: &[],
+        reference: &[],
+        time_s: 0.0,
+        clock: &clock,
+    });
+    assert!(matches!(e, Err(PlannerError::Reference(_))));
+    let out = plan(&mut p, hover_state([0.0, 0.0, -1.2], 0.0), &[], &wps, 0.1);
+    assert_eq!(out.status, PlanStatus::Converged);
+}
+
+#[test]
+fn unsolvable_qp_falls_back_without_crashing() {
+    // GIVEN a QP iteration cap too small for Clarabel to finish: every QP fails
+    let mut cfg = config(25);
+    cfg.mpc.qp_max_iterations = 5;
+    let mut p = Planner::new(&cfg);
+    let wps = [[0.0, 0.0, 1.2], [3.0, 1.0, 1.2]];
+    let mut x = hover_state([0.0, 0.0, -1.2], 0.0);
+    x[ix::VN] = 0.5;
+    let mut statuses = Vec::new();
+    for c in 0..5 {
+        let out = plan(&mut p, x, &window_segments(), &wps, c as f64 * 0.1);
+        assert!(out.plan.x.iter().flatten().all(|v| v.is_finite()));
+        statuses.push(out.status.clone());
+        x = out.plan.x[1];
+    }
+    // THEN no plan was optimized, and the planner flew a fallback (braking/hold) plan
+    assert!(statuses.iter().all(|s| !s.is_success()), "{statuses:?}");
+    assert!(
+        matches!(statuses[0], PlanStatus::Fallback { .. }),
+        "{statuses:?}"
+    );
+    assert!(p.take_failed_qp().is_some());
+}
+
+#[test]
+fn time_budget_stops_the_loop_with_the_best_iterate() {
+    // GIVEN a clock that advances 10 ms per reading and a 60 ms budget
+    let mut cfg = config(25);
+    cfg.mpc.time_budget_ms = 60.0;
+    let mut p = Planner::new(&cfg);
+    let clock = FakeClock {
+        t: Cell::new(0.0),
+        tick_s: 0.010,
+    };
+    let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    let wps = [[0.0, 0.0, 1.2], [2.0, 1.0, 2.0]];
+    let out = p
+        .step(&PlannerInput {
+            state: x0,
+            segments: &window_segments(),
+            reference: &wps,
+            time_s: 0.0,
+            clock: &clock,
+        })
+        .unwrap();
+    // THEN the loop stopped on the budget after a few iterations, never the cap
+    assert!(
+        out.iterations >= 1 && out.iterations < cfg.mpc.max_sqp_iterations,
+        "{}",
+        out.iterations
+    );
+    assert!(
+        matches!(
+            out.status,
+            PlanStatus::TimeBudget | PlanStatus::Fallback { .. } | PlanStatus::Converged
+        ),
+        "{:?}",
+        out.status
+    );
+    assert!(out.plan.x.iter().flatten().all(|v| v.is_finite()));
+}
