@@ -6,6 +6,8 @@ use morphoplan::config::Config;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "morphoplan",
@@ -24,6 +26,35 @@ enum Command {
         /// The TOML file (see config/default.toml).
         file: PathBuf,
     },
+    /// Solve one planning problem (JSON) and print the plan as JSON. Each repeat starts cold:
+    /// every state = the given state, every input = hover.
+    Plan {
+        /// The problem: {"state": {...}, "segments": [...], "reference": {"waypoints_m": [...]}}.
+        problem: PathBuf,
+        /// Config file (default: the built-in defaults, as config/default.toml).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Solve the same problem N times and report the timing spread.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+    },
+}
+
+/// Prints a result to stdout; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
+fn load_config(path: Option<&PathBuf>) -> Result<Config> {
+    Ok(match path {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
+    })
 }
 
 fn main() -> ExitCode {
@@ -41,7 +72,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::CheckConfig { file } => {
             let cfg = Config::load(&file)?;
-            println!("{}: ok\n{}", file.display(), cfg.summary());
+            emit(&format!("{}: ok\n{}", file.display(), cfg.summary()))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Plan {
+            problem,
+            config,
+            repeat,
+        } => {
+            let cfg = load_config(config.as_ref())?;
+            emit(&cli::plan::run(&problem, &cfg, repeat)?)?;
             Ok(ExitCode::SUCCESS)
         }
     }
