@@ -9,7 +9,9 @@
 
 pub mod config;
 pub mod cost;
+pub mod link;
 pub mod model;
 pub mod mpc;
 pub mod perception;
 pub mod reference;
+pub mod sim;

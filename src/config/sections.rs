@@ -444,7 +444,7 @@ impl LidarConfig {
     }
 }
 
-/// `[sim]`: the closed-loop simulator.
+/// `[sim]`: the closed-loop simulator (DESIGN.md §10).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
@@ -454,6 +454,35 @@ pub struct SimConfig {
     pub lidar_noise_std_m: f64,
     /// Probability that a LiDAR return is dropped (reported as invalid). Default 0.01; [0, 1].
     pub lidar_dropout_prob: f64,
+    /// Plant integration rate, Hz. Default 500; [500, 10000] (must be a multiple of the
+    /// planner rate 10 Hz).
+    pub plant_rate_hz: f64,
+    /// Low-level follower rate, Hz (the paper's PID runs at 120). Default 120; [10, 1000].
+    pub follower_rate_hz: f64,
+    /// Follower position gains K_p (north, east, down), 1/s². Default [3, 3, 5].
+    pub follower_kp: [f64; 3],
+    /// Follower derivative times T_d (north, east, down), s. Default [0.9, 0.9, 0.7].
+    pub follower_td_s: [f64; 3],
+    /// Follower integral times T_i (north, east, down), s. Default [10, 10, 2].
+    pub follower_ti_s: [f64; 3],
+    /// Follower tilt limit, degrees. Default 30; (0, 60].
+    pub follower_tilt_max_deg: f64,
+    /// Attitude loop natural frequency, rad/s. Default 12; > 0.
+    pub attitude_bandwidth_radps: f64,
+    /// Rotor thrust first-order lag, s. Default 0.02; ≥ 0.
+    pub motor_time_constant_s: f64,
+    /// The hardware's joint stop, rad (the MPC allows π/2). Default 1.54; (0, π/2].
+    pub servo_max_rad: f64,
+    /// Plant mass / model mass. Default 1.0; [0.5, 2].
+    pub mass_scale: f64,
+    /// Plant inertia / model inertia. Default 1.0; [0.5, 2].
+    pub inertia_scale: f64,
+    /// Plant thrust / commanded thrust. Default 1.0; [0.5, 2].
+    pub thrust_scale: f64,
+    /// Standard deviation of the horizontal wind-gust acceleration, m/s². Default 0; [0, 5].
+    pub gust_std_mps2: f64,
+    /// Correlation time of the gusts, s. Default 1.0; > 0.
+    pub gust_time_constant_s: f64,
 }
 
 impl Default for SimConfig {
@@ -462,6 +491,20 @@ impl Default for SimConfig {
             seed: 1,
             lidar_noise_std_m: 0.005,
             lidar_dropout_prob: 0.01,
+            plant_rate_hz: 500.0,
+            follower_rate_hz: 120.0,
+            follower_kp: [3.0, 3.0, 5.0],
+            follower_td_s: [0.9, 0.9, 0.7],
+            follower_ti_s: [10.0, 10.0, 2.0],
+            follower_tilt_max_deg: 30.0,
+            attitude_bandwidth_radps: 12.0,
+            motor_time_constant_s: 0.02,
+            servo_max_rad: 1.54,
+            mass_scale: 1.0,
+            inertia_scale: 1.0,
+            thrust_scale: 1.0,
+            gust_std_mps2: 0.0,
+            gust_time_constant_s: 1.0,
         }
     }
 }
@@ -471,6 +514,46 @@ impl SimConfig {
         let mut c = Checker::new("sim", out);
         c.within("lidar_noise_std_m", self.lidar_noise_std_m, 0.0, 0.5);
         c.within("lidar_dropout_prob", self.lidar_dropout_prob, 0.0, 1.0);
+        let ratio = self.plant_rate_hz / 10.0;
+        c.rule(
+            self.plant_rate_hz >= 500.0
+                && self.plant_rate_hz <= 10000.0
+                && (ratio - ratio.round()).abs() < 1e-9,
+            "plant_rate_hz",
+            self.plant_rate_hz,
+            "must be in [500, 10000] and a multiple of 10",
+        );
+        c.within("follower_rate_hz", self.follower_rate_hz, 10.0, 1000.0);
+        for (k, v) in ["follower_kp", "follower_td_s", "follower_ti_s"]
+            .iter()
+            .zip([self.follower_kp, self.follower_td_s, self.follower_ti_s])
+        {
+            c.rule(
+                v.iter().all(|g| g.is_finite() && *g > 0.0),
+                k,
+                format!("{v:?}"),
+                "each gain must be > 0",
+            );
+        }
+        c.rule(
+            self.follower_tilt_max_deg > 0.0 && self.follower_tilt_max_deg <= 60.0,
+            "follower_tilt_max_deg",
+            self.follower_tilt_max_deg,
+            "must be in (0, 60]",
+        );
+        c.positive("attitude_bandwidth_radps", self.attitude_bandwidth_radps);
+        c.non_negative("motor_time_constant_s", self.motor_time_constant_s);
+        c.rule(
+            self.servo_max_rad > 0.0 && self.servo_max_rad <= FRAC_PI_2,
+            "servo_max_rad",
+            self.servo_max_rad,
+            "must be in (0, pi/2]",
+        );
+        c.within("mass_scale", self.mass_scale, 0.5, 2.0);
+        c.within("inertia_scale", self.inertia_scale, 0.5, 2.0);
+        c.within("thrust_scale", self.thrust_scale, 0.5, 2.0);
+        c.within("gust_std_mps2", self.gust_std_mps2, 0.0, 5.0);
+        c.positive("gust_time_constant_s", self.gust_time_constant_s);
     }
 }
 

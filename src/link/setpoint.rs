@@ -1,0 +1,101 @@
+//! Setpoint shaping: the latest plan sampled at the follower's time (position, velocity,
+//! acceleration feed-forward, yaw, joint angle). Shared by the simulator and the PX4 link.
+
+use crate::model::ix;
+use crate::mpc::Plan;
+
+/// One setpoint in the configuration frame (NED world).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Setpoint {
+    pub p_ned_m: [f64; 3],
+    pub v_ned_mps: [f64; 3],
+    /// Feed-forward acceleration: the plan's velocity slope over the current stage.
+    pub a_ned_mps2: [f64; 3],
+    pub yaw_rad: f64,
+    pub joint_rad: f64,
+}
+
+/// The plan at `t_s`, interpolated linearly between nodes; before the plan its first node,
+/// past its end its last node at rest.
+pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
+    let n = plan.x.len();
+    if n == 0 || plan.t_s.len() != n {
+        return Setpoint::default();
+    }
+    if n == 1 || t_s >= plan.t_s[n - 1] {
+        let x = plan.x[n - 1];
+        let mut s = from_state(&x, [0.0; 3]);
+        if n > 1 && t_s >= plan.t_s[n - 1] {
+            s.v_ned_mps = [0.0; 3];
+        }
+        return s;
+    }
+    let k = plan.t_s.partition_point(|&t| t <= t_s).clamp(1, n - 1) - 1;
+    let (t0, t1) = (plan.t_s[k], plan.t_s[k + 1]);
+    let dt = (t1 - t0).max(1e-9);
+    let f = ((t_s - t0) / dt).clamp(0.0, 1.0);
+    let (a, b) = (plan.x[k], plan.x[k + 1]);
+    let lerp = |i: usize| a[i] + f * (b[i] - a[i]);
+    Setpoint {
+        p_ned_m: [lerp(ix::PN), lerp(ix::PE), lerp(ix::PD)],
+        v_ned_mps: [lerp(ix::VN), lerp(ix::VE), lerp(ix::VD)],
+        a_ned_mps2: std::array::from_fn(|i| (b[ix::VN + i] - a[ix::VN + i]) / dt),
+        yaw_rad: lerp(ix::YAW),
+        joint_rad: lerp(ix::ALPHA),
+    }
+}
+
+fn from_state(x: &crate::model::State, a: [f64; 3]) -> Setpoint {
+    Setpoint {
+        p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
+        v_ned_mps: [x[ix::VN], x[ix::VE], x[ix::VD]],
+        a_ned_mps2: a,
+        yaw_rad: x[ix::YAW],
+        joint_rad: x[ix::ALPHA],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::hover_state;
+
+    fn plan() -> Plan {
+        let mut a = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut b = hover_state([0.1, 0.0, -1.0], 0.2);
+        a[ix::VN] = 0.0;
+        b[ix::VN] = 2.0;
+        b[ix::ALPHA] = 1.0;
+        Plan {
+            t_s: vec![5.0, 5.1],
+            x: vec![a, b],
+            u: vec![[0.0; 5]],
+        }
+    }
+
+    #[test]
+    fn interpolates_between_nodes_with_the_stage_acceleration() {
+        let s = sample(&plan(), 5.05);
+        assert!((s.p_ned_m[0] - 0.05).abs() < 1e-12 && (s.v_ned_mps[0] - 1.0).abs() < 1e-12);
+        assert!((s.a_ned_mps2[0] - 20.0).abs() < 1e-9);
+        assert!((s.yaw_rad - 0.1).abs() < 1e-12 && (s.joint_rad - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn past_the_end_holds_the_last_node_at_rest() {
+        let s = sample(&plan(), 9.0);
+        assert_eq!(s.p_ned_m, [0.1, 0.0, -1.0]);
+        assert_eq!(s.v_ned_mps, [0.0; 3]);
+        assert_eq!(s.joint_rad, 1.0);
+    }
+
+    #[test]
+    fn empty_plan_is_harmless() {
+        let p = Plan {
+            t_s: vec![],
+            x: vec![],
+            u: vec![],
+        };
+        assert_eq!(sample(&p, 1.0), Setpoint::default());
+    }
+}
