@@ -87,7 +87,8 @@ impl VehicleConfig {
             self.thrust_min_n,
             "must be < vehicle.thrust_max_n",
         );
-        let hover = self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
+        let hover =
+            self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
         c.rule(
             hover < self.thrust_max_n,
             "thrust_max_n",
@@ -267,7 +268,12 @@ impl PerceptionConfig {
             self.break_angle_deg,
             "must be in (0, 180)",
         );
-        c.within_int("break_window_points", self.break_window_points as u64, 1, 20);
+        c.within_int(
+            "break_window_points",
+            self.break_window_points as u64,
+            1,
+            20,
+        );
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);
@@ -374,7 +380,9 @@ impl LidarConfig {
             "must be finite and > lidar.range_min_m",
         );
         c.rule(
-            self.mount_offset_m.iter().all(|v| v.is_finite() && v.abs() <= 2.0),
+            self.mount_offset_m
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= 2.0),
             "mount_offset_m",
             format!("{:?}", self.mount_offset_m),
             "each component must be finite and within 2 m",
