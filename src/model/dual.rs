@@ -80,6 +80,8 @@ impl<const N: usize> Sub for Dual<N> {
 
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
+    // The product rule (a + a'ε)(b + b'ε) = ab + (a'b + ab')ε needs the `+`.
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(mut self, o: Self) -> Self {
         let (a, b) = (self.v, o.v);
         self.d

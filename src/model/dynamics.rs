@@ -114,7 +114,7 @@ mod tests {
     #[test]
     fn hover_is_an_equilibrium_at_every_alpha_and_yaw() {
         let prm = VehicleParams::default();
-        for &(alpha, yaw) in &[(0.0, 0.0), (0.7, 2.0), (1.5707963, -3.0)] {
+        for &(alpha, yaw) in &[(0.0, 0.0), (0.7, 2.0), (std::f64::consts::FRAC_PI_2, -3.0)] {
             let mut x = hover_state([1.0, -2.0, -1.2], yaw);
             x[ix::ALPHA] = alpha;
             let xd = f(&prm, &x, &hover_input(&prm));
