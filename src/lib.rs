@@ -5,5 +5,7 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod geom;
 pub mod model;
 pub mod perception;
+pub mod sim;

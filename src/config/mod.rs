@@ -5,7 +5,7 @@
 //! file, the dotted key path and what is allowed. A missing key takes its default, so a user file
 //! only needs the keys it changes.
 
-mod check;
+pub(crate) mod check;
 mod sections;
 
 pub use check::Violation;

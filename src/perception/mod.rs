@@ -1,5 +1,20 @@
 //! LiDAR scan → obstacle line segments (Algorithm 1, DESIGN.md §5).
+//!
+//! [`SegmentExtractor::extract`] runs the pipeline: drop invalid returns ([`filter`]), place
+//! the returns in the world ([`frames`]), DBSCAN ([`cluster`]), break points, TLS fits and
+//! merging ([`segments`], [`fit`]), then keep the nearest segments. Pure: no I/O, no clock;
+//! only [`scan_csv::read_scan_csv`] reads a file.
 
+pub mod cluster;
+pub mod extractor;
+pub mod filter;
+pub mod fit;
+pub mod frames;
+pub mod scan_csv;
+pub mod segments;
 mod types;
 
+pub use extractor::SegmentExtractor;
+pub use frames::{sensor_to_body_bearing_rad, BodyToWorld, ScanPose};
+pub use scan_csv::{parse_scan_csv, read_scan_csv, ScanCsvError};
 pub use types::{Scan, Segment};

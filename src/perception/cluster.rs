@@ -1,0 +1,164 @@
+//! Step 3: DBSCAN (Ester et al. 1996) over the scan's world points, with a uniform grid of
+//! ε-sized cells so each neighbourhood query visits only the 3×3 cells around a point:
+//! O(n log n) for the grid sort plus O(n k) for k points per neighbourhood, not O(n²).
+//! Clustering is in the world plane, so a cluster straddling bearing 0 is one cluster.
+
+/// Reusable DBSCAN workspace; every buffer is allocated once and refilled per scan.
+#[derive(Debug, Clone, Default)]
+pub struct Dbscan {
+    /// (cell north, cell east, point index), sorted.
+    grid: Vec<(i64, i64, u32)>,
+    core: Vec<bool>,
+    stack: Vec<u32>,
+}
+
+/// Cluster of each point: `Some(id)` with ids 0, 1, … in order of discovery, `None` = noise.
+pub type Labels = Vec<Option<usize>>;
+
+impl Dbscan {
+    /// Clusters `points` (north, east, m): a point with at least `min_points` points within
+    /// `eps_m` (itself included) is a core point; core points within ε of each other share a
+    /// cluster, and a non-core point within ε of a core point joins the first such cluster.
+    /// Writes one label per point into `labels` and returns the number of clusters.
+    pub fn run(
+        &mut self,
+        points: &[[f64; 2]],
+        eps_m: f64,
+        min_points: usize,
+        labels: &mut Labels,
+    ) -> usize {
+        labels.clear();
+        labels.resize(points.len(), None);
+        self.build_grid(points, eps_m);
+        let eps2 = eps_m * eps_m;
+        self.core.clear();
+        for i in 0..points.len() {
+            let mut count = 0usize;
+            self.for_each_neighbour(points, i, eps_m, eps2, |_| count += 1);
+            self.core.push(count >= min_points);
+        }
+        let mut clusters = 0;
+        for i in 0..points.len() {
+            if self.core[i] && labels[i].is_none() {
+                self.expand(points, i, clusters, eps_m, labels);
+                clusters += 1;
+            }
+        }
+        clusters
+    }
+
+    fn build_grid(&mut self, points: &[[f64; 2]], eps_m: f64) {
+        self.grid.clear();
+        // `as` saturates, so even absurd coordinates give a valid (if crowded) cell.
+        self.grid.extend(
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (cell(p[0], eps_m), cell(p[1], eps_m), i as u32)),
+        );
+        self.grid.sort_unstable();
+    }
+
+    /// Breadth of one cluster from core point `seed`, with an explicit stack (no recursion).
+    fn expand(
+        &mut self,
+        points: &[[f64; 2]],
+        seed: usize,
+        id: usize,
+        eps_m: f64,
+        labels: &mut Labels,
+    ) {
+        let eps2 = eps_m * eps_m;
+        let mut stack = std::mem::take(&mut self.stack);
+        stack.clear();
+        labels[seed] = Some(id);
+        stack.push(seed as u32);
+        while let Some(j) = stack.pop() {
+            self.for_each_neighbour(points, j as usize, eps_m, eps2, |k| {
+                if labels[k].is_none() {
+                    labels[k] = Some(id);
+                    if self.core[k] {
+                        stack.push(k as u32);
+                    }
+                }
+            });
+        }
+        self.stack = stack;
+    }
+
+    /// Calls `f(k)` for every point k within ε of point i (i itself included).
+    fn for_each_neighbour(
+        &self,
+        points: &[[f64; 2]],
+        i: usize,
+        eps_m: f64,
+        eps2: f64,
+        mut f: impl FnMut(usize),
+    ) {
+        let p = points[i];
+        let (cx, cy) = (cell(p[0], eps_m), cell(p[1], eps_m));
+        for x in [cx.saturating_sub(1), cx, cx.saturating_add(1)] {
+            let lo = self
+                .grid
+                .partition_point(|g| (g.0, g.1) < (x, cy.saturating_sub(1)));
+            let hi = self
+                .grid
+                .partition_point(|g| (g.0, g.1) <= (x, cy.saturating_add(1)));
+            for &(_, _, k) in &self.grid[lo..hi] {
+                let q = points[k as usize];
+                let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+                if dx * dx + dy * dy <= eps2 {
+                    f(k as usize);
+                }
+            }
+            if x == i64::MAX {
+                break; // saturated: the next x would repeat this row
+            }
+        }
+    }
+}
+
+fn cell(v: f64, eps_m: f64) -> i64 {
+    (v / eps_m).floor() as i64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(n: usize, start: [f64; 2], step: [f64; 2]) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| [start[0] + i as f64 * step[0], start[1] + i as f64 * step[1]])
+            .collect()
+    }
+
+    #[test]
+    fn two_runs_apart_are_two_clusters_and_a_stray_is_noise() {
+        let mut pts = line(10, [0.0, 0.0], [0.05, 0.0]);
+        pts.extend(line(10, [2.0, 0.0], [0.05, 0.0]));
+        pts.push([5.0, 5.0]);
+        let mut labels = Vec::new();
+        let n = Dbscan::default().run(&pts, 0.2, 5, &mut labels);
+        assert_eq!(n, 2);
+        assert!(labels[..10].iter().all(|l| *l == Some(0)));
+        assert!(labels[10..20].iter().all(|l| *l == Some(1)));
+        assert_eq!(labels[20], None);
+    }
+
+    #[test]
+    fn matches_brute_force_connectivity_on_a_grid_boundary() {
+        // Points straddling cell edges (multiples of eps) must still see each other.
+        let pts = line(30, [-0.39, -0.01], [0.03, 0.0]);
+        let mut labels = Vec::new();
+        assert_eq!(Dbscan::default().run(&pts, 0.2, 3, &mut labels), 1);
+        assert!(labels.iter().all(|l| *l == Some(0)));
+    }
+
+    #[test]
+    fn too_few_points_give_no_cluster() {
+        let pts = line(4, [0.0, 0.0], [0.01, 0.0]);
+        let mut labels = Vec::new();
+        assert_eq!(Dbscan::default().run(&pts, 0.2, 5, &mut labels), 0);
+        assert!(labels.iter().all(Option::is_none));
+    }
+}

@@ -1,0 +1,236 @@
+//! Steps 4–6 of Algorithm 1 for one cluster: break points, line fits, merging.
+//!
+//! Break points (step 4), made robust to range noise:
+//! - a *range jump*: consecutive points farther apart than `jump_m` (2ε by default);
+//! - a *direction change*: a run is split at its point farthest from the chord joining its
+//!   ends when the TLS directions of the two sides (each of at least `window_points` + 1
+//!   points, sharing the split point) differ by more than `break_angle_rad`; the sides are
+//!   split again the same way. Directions fitted over whole sides average the noise out, so
+//!   1 cm noise does not shred a flat wall, while a corner — the farthest point from the
+//!   chord — is found exactly. A curve ends up as pieces that each turn less than the
+//!   threshold, as the paper intends.
+
+use super::fit::{directed_angle, line_angle, Line};
+use super::types::Segment;
+
+/// The thresholds of steps 4–6, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitParams {
+    /// Range-jump break distance, m.
+    pub jump_m: f64,
+    /// Direction-change break angle, rad.
+    pub break_angle_rad: f64,
+    /// Minimum points on each side of a direction break, besides the break point.
+    pub window_points: usize,
+    /// Merge adjacent pieces whose lines differ by less than this, rad …
+    pub merge_angle_rad: f64,
+    /// … and whose facing endpoints are closer than this, m.
+    pub merge_distance_m: f64,
+}
+
+/// An inclusive index range into the cluster's ordered sequence, with its fitted segment.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    lo: usize,
+    hi: usize,
+    start_m: [f64; 2],
+    end_m: [f64; 2],
+    dir: [f64; 2],
+}
+
+/// Reusable workspace for steps 4–6.
+#[derive(Debug, Clone, Default)]
+pub struct Splitter {
+    stack: Vec<(usize, usize)>,
+    pieces: Vec<Piece>,
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+impl Splitter {
+    /// Appends to `out` the segments of one cluster, whose points `seq` (indices into `pts`,
+    /// world north/east m) are in scan order. Each piece of at least two points is fitted by
+    /// TLS; its segment runs between the projections of its first and last points.
+    pub fn cluster_segments(
+        &mut self,
+        pts: &[[f64; 2]],
+        seq: &[u32],
+        cluster: usize,
+        prm: &SplitParams,
+        out: &mut Vec<Segment>,
+    ) {
+        self.pieces.clear();
+        let mut run_lo = 0;
+        for j in 1..=seq.len() {
+            let end =
+                j == seq.len() || dist(pts[seq[j - 1] as usize], pts[seq[j] as usize]) > prm.jump_m;
+            if end {
+                self.split_run(pts, seq, run_lo, j - 1, prm);
+                run_lo = j;
+            }
+        }
+        self.merge_into(pts, seq, cluster, prm, out);
+    }
+
+    /// Direction breaks within one jump-free run [lo, hi], depth first so pieces stay in order.
+    fn split_run(
+        &mut self,
+        pts: &[[f64; 2]],
+        seq: &[u32],
+        lo: usize,
+        hi: usize,
+        prm: &SplitParams,
+    ) {
+        self.stack.clear();
+        self.stack.push((lo, hi));
+        while let Some((a, b)) = self.stack.pop() {
+            match break_at(pts, seq, a, b, prm) {
+                Some(k) => {
+                    self.stack.push((k, b));
+                    self.stack.push((a, k));
+                }
+                None if b > a => {
+                    if let Some(p) = piece(pts, seq, a, b) {
+                        self.pieces.push(p);
+                    }
+                }
+                None => {} // a lone point carries no direction: dropped
+            }
+        }
+    }
+
+    /// Step 6: merge adjacent nearly parallel, close pieces (refitting their union), emit.
+    fn merge_into(
+        &self,
+        pts: &[[f64; 2]],
+        seq: &[u32],
+        cluster: usize,
+        prm: &SplitParams,
+        out: &mut Vec<Segment>,
+    ) {
+        let mut iter = self.pieces.iter().copied();
+        let Some(mut cur) = iter.next() else { return };
+        for next in iter {
+            let parallel = line_angle(cur.dir, next.dir) < prm.merge_angle_rad;
+            let close = dist(cur.end_m, next.start_m) < prm.merge_distance_m;
+            match (parallel && close)
+                .then(|| piece(pts, seq, cur.lo, next.hi))
+                .flatten()
+            {
+                Some(merged) => cur = merged,
+                None => {
+                    out.push(segment(&cur, cluster));
+                    cur = next;
+                }
+            }
+        }
+        out.push(segment(&cur, cluster));
+    }
+}
+
+fn segment(p: &Piece, cluster: usize) -> Segment {
+    Segment {
+        start_m: p.start_m,
+        end_m: p.end_m,
+        cluster,
+    }
+}
+
+/// TLS fit of seq[lo..=hi] (step 5).
+fn piece(pts: &[[f64; 2]], seq: &[u32], lo: usize, hi: usize) -> Option<Piece> {
+    let line = Line::fit(pts, &seq[lo..=hi])?;
+    let (first, last) = (pts[seq[lo] as usize], pts[seq[hi] as usize]);
+    Some(Piece {
+        lo,
+        hi,
+        start_m: line.project(first),
+        end_m: line.project(last),
+        dir: line.dir,
+    })
+}
+
+/// The split point of seq[a..=b], if its two sides turn by more than the break angle.
+fn break_at(pts: &[[f64; 2]], seq: &[u32], a: usize, b: usize, prm: &SplitParams) -> Option<usize> {
+    let w = prm.window_points.max(1);
+    if b < a + 2 * w {
+        return None;
+    }
+    let (pa, pb) = (pts[seq[a] as usize], pts[seq[b] as usize]);
+    let chord = [pb[0] - pa[0], pb[1] - pa[1]];
+    let len = chord[0].hypot(chord[1]);
+    // Distance from the chord (from pa when the chord is degenerate).
+    let off = |p: [f64; 2]| {
+        let d = [p[0] - pa[0], p[1] - pa[1]];
+        if len > 1e-12 {
+            (d[0] * chord[1] - d[1] * chord[0]).abs() / len
+        } else {
+            d[0].hypot(d[1])
+        }
+    };
+    let k = (a + w..=b - w)
+        .max_by(|&i, &j| off(pts[seq[i] as usize]).total_cmp(&off(pts[seq[j] as usize])))?;
+    let side_dir = |lo: usize, hi: usize| {
+        Line::fit(pts, &seq[lo..=hi])
+            .map(|l| l.oriented(pts[seq[lo] as usize], pts[seq[hi] as usize]))
+    };
+    let (d1, d2) = (side_dir(a, k)?, side_dir(k, b)?);
+    (directed_angle(d1, d2) > prm.break_angle_rad).then_some(k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prm() -> SplitParams {
+        SplitParams {
+            jump_m: 0.4,
+            break_angle_rad: 20f64.to_radians(),
+            window_points: 3,
+            merge_angle_rad: 0.1,
+            merge_distance_m: 0.2,
+        }
+    }
+
+    fn run(pts: &[[f64; 2]]) -> Vec<Segment> {
+        let seq: Vec<u32> = (0..pts.len() as u32).collect();
+        let mut out = Vec::new();
+        Splitter::default().cluster_segments(pts, &seq, 7, &prm(), &mut out);
+        out
+    }
+
+    #[test]
+    fn l_corner_gives_two_segments_meeting_at_the_corner() {
+        // Along north from (0,0) to (1,0), then along east to (1,1): 21 + 20 points.
+        let mut pts: Vec<[f64; 2]> = (0..=20).map(|i| [i as f64 * 0.05, 0.0]).collect();
+        pts.extend((1..=20).map(|i| [1.0, i as f64 * 0.05]));
+        let s = run(&pts);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert!(dist(s[0].end_m, [1.0, 0.0]) < 1e-9 && dist(s[1].start_m, [1.0, 0.0]) < 1e-9);
+        assert!(dist(s[0].start_m, [0.0, 0.0]) < 1e-9 && dist(s[1].end_m, [1.0, 1.0]) < 1e-9);
+        assert!(s.iter().all(|s| s.cluster == 7));
+    }
+
+    #[test]
+    fn range_jump_splits_a_straight_run() {
+        let mut pts: Vec<[f64; 2]> = (0..10).map(|i| [i as f64 * 0.05, 0.0]).collect();
+        pts.extend((0..10).map(|i| [1.0 + i as f64 * 0.05, 0.0]));
+        assert_eq!(run(&pts).len(), 2);
+    }
+
+    #[test]
+    fn gentle_bend_below_the_threshold_is_one_segment() {
+        // 10° turn half way: below 20°, so one piece.
+        let t = 10f64.to_radians();
+        let mut pts: Vec<[f64; 2]> = (0..=20).map(|i| [i as f64 * 0.05, 0.0]).collect();
+        pts.extend((1..=20).map(|i| [1.0 + i as f64 * 0.05 * t.cos(), i as f64 * 0.05 * t.sin()]));
+        assert_eq!(run(&pts).len(), 1);
+    }
+
+    #[test]
+    fn lone_points_and_empty_input_give_nothing() {
+        assert!(run(&[]).is_empty());
+        assert!(run(&[[0.0, 0.0]]).is_empty());
+    }
+}
