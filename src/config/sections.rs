@@ -225,9 +225,15 @@ pub struct PerceptionConfig {
     /// Break a cluster where the local direction turns by more than this, degrees. Default 20;
     /// (0, 180).
     pub break_angle_deg: f64,
-    /// Points on each side over which the local direction is measured, so 1 cm range noise
-    /// does not shred a flat wall. Default 3; [1, 20].
+    /// Minimum points on each side of a break (besides the break point itself), over which
+    /// each side's direction is fitted, so 1 cm range noise does not shred a flat wall.
+    /// Default 3; [1, 20].
     pub break_window_points: usize,
+    /// Also break a run whose bend deviates from a straight line by more than this, m: the
+    /// deviation is estimated as (chord / 4) · sin(turn) from the two sides' fitted
+    /// directions (exact for a circular arc to first order), so it averages range noise out
+    /// and keeps curves within about this distance of their segments. Default 0.015; > 0.
+    pub break_deviation_m: f64,
     /// Break a cluster where consecutive points are farther apart than this factor × ε.
     /// Default 2.0; > 0.
     pub break_range_jump_factor: f64,
@@ -248,6 +254,7 @@ impl Default for PerceptionConfig {
             dbscan_min_points: 5,
             break_angle_deg: 20.0,
             break_window_points: 3,
+            break_deviation_m: 0.015,
             break_range_jump_factor: 2.0,
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
@@ -274,6 +281,7 @@ impl PerceptionConfig {
             1,
             20,
         );
+        c.positive("break_deviation_m", self.break_deviation_m);
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);

@@ -44,6 +44,7 @@ impl SegmentExtractor {
                 jump_m: p.break_range_jump_factor * p.dbscan_eps_m,
                 break_angle_rad: p.break_angle_deg.to_radians(),
                 window_points: p.break_window_points,
+                deviation_m: p.break_deviation_m,
                 merge_angle_rad: p.merge_angle_rad,
                 merge_distance_m: p.merge_distance_m,
             },

@@ -5,13 +5,16 @@
 //! - a *direction change*: a run is split at its point farthest from the chord joining its
 //!   ends when the TLS directions of the two sides (each of at least `window_points` + 1
 //!   points, sharing the split point) differ by more than `break_angle_rad`; the sides are
-//!   split again the same way. Directions fitted over whole sides average the noise out, so
+//!   split again the same way. A run is also split there when its bend deviates from a
+//!   straight line by more than `deviation_m`, estimated as (chord / 4) · sin(turn), so
+//!   large-radius curves stay within about that distance of their segments. Directions fitted over whole sides average the noise out, so
 //!   1 cm noise does not shred a flat wall, while a corner — the farthest point from the
 //!   chord — is found exactly. A curve ends up as pieces that each turn less than the
 //!   threshold, as the paper intends.
 
 use super::fit::{directed_angle, line_angle, Line};
 use super::types::Segment;
+use std::f64::consts::FRAC_PI_2;
 
 /// The thresholds of steps 4–6, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,6 +25,8 @@ pub struct SplitParams {
     pub break_angle_rad: f64,
     /// Minimum points on each side of a direction break, besides the break point.
     pub window_points: usize,
+    /// Bend deviation break distance, m: split when (chord / 4) · sin(turn) exceeds it.
+    pub deviation_m: f64,
     /// Merge adjacent pieces whose lines differ by less than this, rad …
     pub merge_angle_rad: f64,
     /// … and whose facing endpoints are closer than this, m.
@@ -176,7 +181,11 @@ fn break_at(pts: &[[f64; 2]], seq: &[u32], a: usize, b: usize, prm: &SplitParams
             .map(|l| l.oriented(pts[seq[lo] as usize], pts[seq[hi] as usize]))
     };
     let (d1, d2) = (side_dir(a, k)?, side_dir(k, b)?);
-    (directed_angle(d1, d2) > prm.break_angle_rad).then_some(k)
+    let turn = directed_angle(d1, d2);
+    // An arc of radius R turning by 2·turn has chord ≈ 2R·turn and sagitta ≈ R·turn²/2,
+    // i.e. chord · turn / 4: the bend's deviation from straight.
+    let deviation = 0.25 * len * turn.min(FRAC_PI_2).sin();
+    (turn > prm.break_angle_rad || deviation > prm.deviation_m).then_some(k)
 }
 
 #[cfg(test)]
@@ -188,6 +197,7 @@ mod tests {
             jump_m: 0.4,
             break_angle_rad: 20f64.to_radians(),
             window_points: 3,
+            deviation_m: 0.015,
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
         }
@@ -219,13 +229,31 @@ mod tests {
         assert_eq!(run(&pts).len(), 2);
     }
 
+    fn kinked(legs_points: usize, step_m: f64, turn_deg: f64) -> Vec<[f64; 2]> {
+        let t = turn_deg.to_radians();
+        let mut pts: Vec<[f64; 2]> = (0..=legs_points)
+            .map(|i| [i as f64 * step_m, 0.0])
+            .collect();
+        let c = pts[legs_points];
+        pts.extend((1..=legs_points).map(|i| {
+            let d = i as f64 * step_m;
+            [c[0] + d * t.cos(), d * t.sin()]
+        }));
+        pts
+    }
+
     #[test]
-    fn gentle_bend_below_the_threshold_is_one_segment() {
-        // 10° turn half way: below 20°, so one piece.
-        let t = 10f64.to_radians();
-        let mut pts: Vec<[f64; 2]> = (0..=20).map(|i| [i as f64 * 0.05, 0.0]).collect();
-        pts.extend((1..=20).map(|i| [1.0 + i as f64 * 0.05 * t.cos(), i as f64 * 0.05 * t.sin()]));
-        assert_eq!(run(&pts).len(), 1);
+    fn slight_short_bend_is_one_segment() {
+        // 3° over 2 × 0.25 m: deviation ≈ 0.5 / 4 · sin 3° = 6.5 mm < 15 mm, turn < 20°.
+        assert_eq!(run(&kinked(10, 0.025, 3.0)).len(), 1);
+    }
+
+    #[test]
+    fn long_kink_below_the_angle_splits_on_deviation() {
+        // 10° over 2 × 1 m: below 20°, but it bends 0.25 · 2 · sin 10° = 87 mm from straight.
+        let s = run(&kinked(20, 0.05, 10.0));
+        assert_eq!(s.len(), 2);
+        assert!(dist(s[0].end_m, [1.0, 0.0]) < 1e-9);
     }
 
     #[test]

@@ -169,3 +169,82 @@ impl Obstacle {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obstacle(shape: Shape) -> Obstacle {
+        Obstacle {
+            shape,
+            height_m: [0.0, 2.0],
+            known: true,
+        }
+    }
+
+    #[test]
+    fn yawed_box_distance_outside_and_inside() {
+        // A 2 × 1 box yawed 90°: its long side runs east, so it spans east ±1, north ±0.5.
+        let b = obstacle(Shape::Box {
+            center_m: [0.0, 0.0],
+            size_m: [2.0, 1.0],
+            yaw_rad: std::f64::consts::FRAC_PI_2,
+        });
+        assert!((b.signed_distance_m([0.0, 3.0]) - 2.0).abs() < 1e-12);
+        assert!((b.signed_distance_m([2.0, 0.0]) - 1.5).abs() < 1e-12);
+        assert!((b.signed_distance_m([0.0, 0.0]) + 0.5).abs() < 1e-12);
+        // Corner (0.5, 1) to (1.5, 2): √2.
+        assert!((b.signed_distance_m([1.5, 2.0]) - 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn concave_polygon_distance_sees_the_notch() {
+        // A "U" open to the north: the notch point (1.5, 1.5) is outside, 0.5 m from walls.
+        let p = obstacle(Shape::Polygon {
+            vertices_m: vec![
+                [0.0, 0.0],
+                [2.0, 0.0],
+                [2.0, 1.0],
+                [1.0, 1.0],
+                [1.0, 2.0],
+                [2.0, 2.0],
+                [2.0, 3.0],
+                [0.0, 3.0],
+            ],
+        });
+        assert!((p.signed_distance_m([1.5, 1.5]) - 0.5).abs() < 1e-12);
+        assert!((p.signed_distance_m([0.5, 1.5]) + 0.5).abs() < 1e-12);
+        assert_eq!(p.outline().len(), 8);
+    }
+
+    #[test]
+    fn segment_distances_for_the_footprint_check() {
+        let c = obstacle(Shape::Cylinder {
+            center_m: [0.0, 0.0],
+            radius_m: 1.0,
+        });
+        // Passing 2 m from the centre: 1 m clear; crossing: 0; an endpoint inside: negative.
+        assert!((c.segment_distance_m([-5.0, 2.0], [5.0, 2.0]) - 1.0).abs() < 1e-12);
+        assert_eq!(c.segment_distance_m([-5.0, 0.0], [5.0, 0.0]), 0.0);
+        assert!((c.segment_distance_m([0.5, 0.0], [5.0, 0.0]) + 0.5).abs() < 1e-12);
+        let b = obstacle(Shape::Box {
+            center_m: [0.0, 0.0],
+            size_m: [1.0, 1.0],
+            yaw_rad: 0.0,
+        });
+        assert!((b.segment_distance_m([1.0, -3.0], [1.0, 3.0]) - 0.5).abs() < 1e-12);
+        assert_eq!(b.segment_distance_m([-3.0, 0.0], [3.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn cylinder_outline_is_inscribed_and_fine() {
+        let c = obstacle(Shape::Cylinder {
+            center_m: [1.0, 2.0],
+            radius_m: 0.5,
+        });
+        let o = c.outline_at(1.0).unwrap();
+        assert_eq!(o.len(), CYLINDER_OUTLINE_SIDES);
+        assert!(o.iter().all(|p| c.signed_distance_m(*p).abs() < 1e-12));
+        assert!(c.outline_at(2.5).is_none());
+    }
+}

@@ -222,12 +222,12 @@ fn polygon_shape(v: Vec<[f64; 2]>, key: &dyn Fn(&str) -> String) -> Result<Shape
         &k,
         "the last vertex repeats the first: list each vertex once (not closed)",
     )?;
-    check(polygon_signed_area(&v).abs() > 1e-9, &k, "has zero area")?;
     check(
         polygon_is_simple(&v),
         &k,
-        "is not simple: two edges cross or a vertex repeats",
+        "is not simple: edges cross or overlap, or a vertex repeats",
     )?;
+    check(polygon_signed_area(&v).abs() > 1e-9, &k, "has zero area")?;
     Ok(Shape::Polygon { vertices_m: v })
 }
 
