@@ -48,6 +48,24 @@ impl Line {
         ]
     }
 
+    /// Perpendicular distance from `p` to the line, m.
+    pub fn distance_m(&self, p: [f64; 2]) -> f64 {
+        let d = [p[0] - self.centroid_m[0], p[1] - self.centroid_m[1]];
+        (d[0] * self.dir[1] - d[1] * self.dir[0]).abs()
+    }
+
+    /// Root-mean-square perpendicular residual of `points` (indices into `all`), m.
+    pub fn rms_residual_m(&self, all: &[[f64; 2]], points: &[u32]) -> f64 {
+        if points.is_empty() {
+            return 0.0;
+        }
+        let ss: f64 = points
+            .iter()
+            .map(|&i| self.distance_m(all[i as usize]).powi(2))
+            .sum();
+        (ss / points.len() as f64).sqrt()
+    }
+
     /// The direction oriented from `from` towards `to` (both near the line).
     pub fn oriented(&self, from: [f64; 2], to: [f64; 2]) -> [f64; 2] {
         let along = (to[0] - from[0]) * self.dir[0] + (to[1] - from[1]) * self.dir[1];

@@ -96,12 +96,11 @@ impl Splitter {
                     self.stack.push((k, b));
                     self.stack.push((a, k));
                 }
-                None if b > a => {
-                    if let Some(p) = piece(pts, seq, a, b) {
+                None => {
+                    if let Some(p) = trimmed_piece(pts, seq, a, b, prm) {
                         self.pieces.push(p);
                     }
                 }
-                None => {} // a lone point carries no direction: dropped
             }
         }
     }
@@ -141,6 +140,46 @@ fn segment(p: &Piece, cluster: usize) -> Segment {
         end_m: p.end_m,
         cluster,
     }
+}
+
+/// Fewer points than this give no segment: two points always look like a line, and a pair
+/// of grazing returns on either side of a gap narrower than 2ε would bridge it.
+const MIN_PIECE_POINTS: usize = 3;
+
+/// Drops end points that lie off the line of the rest — an isolated return at a grazing
+/// face, or the first points past a corner too close to the end for a break (at most
+/// `window_points` per end) — then fits the remainder if it keeps enough points.
+/// Off means farther than max(`deviation_m`, 3 × the RMS residual of the rest).
+fn trimmed_piece(
+    pts: &[[f64; 2]],
+    seq: &[u32],
+    mut lo: usize,
+    mut hi: usize,
+    prm: &SplitParams,
+) -> Option<Piece> {
+    let w = prm.window_points.max(1);
+    let off_line = |p: u32, lo: usize, hi: usize| {
+        let Some(line) = Line::fit(pts, &seq[lo..=hi]) else {
+            return false;
+        };
+        let rms = line.rms_residual_m(pts, &seq[lo..=hi]);
+        line.distance_m(pts[p as usize]) > prm.deviation_m.max(3.0 * rms)
+    };
+    for _ in 0..w {
+        if hi < lo + MIN_PIECE_POINTS || !off_line(seq[lo], lo + 1, hi) {
+            break;
+        }
+        lo += 1;
+    }
+    for _ in 0..w {
+        if hi < lo + MIN_PIECE_POINTS || !off_line(seq[hi], lo, hi - 1) {
+            break;
+        }
+        hi -= 1;
+    }
+    (hi + 1 >= lo + MIN_PIECE_POINTS)
+        .then(|| piece(pts, seq, lo, hi))
+        .flatten()
 }
 
 /// TLS fit of seq[lo..=hi] (step 5).
