@@ -1,5 +1,7 @@
 //! The `morphoplan` command line.
 
+mod cli;
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use morphoplan::config::Config;
@@ -24,6 +26,18 @@ enum Command {
         /// The TOML file (see config/default.toml).
         file: PathBuf,
     },
+    /// Turn a scan file (CSV `angle_rad,range_m[,quality]`) into world-frame obstacle
+    /// segments, printed as JSON.
+    Segments {
+        /// The scan file.
+        scan: PathBuf,
+        /// Vehicle pose `north,east,yaw` (m, m, rad); default 0,0,0.
+        #[arg(long, allow_hyphen_values = true)]
+        pose: Option<String>,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -42,6 +56,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::CheckConfig { file } => {
             let cfg = Config::load(&file)?;
             println!("{}: ok\n{}", file.display(), cfg.summary());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Segments { scan, pose, config } => {
+            println!(
+                "{}",
+                cli::segments::run(&scan, pose.as_deref(), config.as_deref())?
+            );
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -1,0 +1,3 @@
+//! The bodies of the CLI's subcommands; `main.rs` only parses arguments and dispatches.
+
+pub mod segments;
