@@ -9,6 +9,7 @@
 
 pub mod config;
 pub mod cost;
+pub mod geom;
 pub mod link;
 pub mod model;
 pub mod mpc;

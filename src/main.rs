@@ -1,12 +1,13 @@
 //! The `morphoplan` command line.
 
+mod cli;
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use morphoplan::config::Config;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-mod cli;
 
 #[derive(Parser)]
 #[command(
@@ -37,6 +38,18 @@ enum Command {
         /// Solve the same problem N times and report the timing spread.
         #[arg(long, default_value_t = 1)]
         repeat: usize,
+    },
+    /// Turn a scan file (CSV `angle_rad,range_m[,quality]`) into world-frame obstacle
+    /// segments, printed as JSON.
+    Segments {
+        /// The scan file.
+        scan: PathBuf,
+        /// Vehicle pose `north,east,yaw` (m, m, rad); default 0,0,0.
+        #[arg(long, allow_hyphen_values = true)]
+        pose: Option<String>,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
 }
 
@@ -82,6 +95,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => {
             let cfg = load_config(config.as_ref())?;
             emit(&cli::plan::run(&problem, &cfg, repeat)?)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Segments { scan, pose, config } => {
+            emit(&cli::segments::run(
+                &scan,
+                pose.as_deref(),
+                config.as_deref(),
+            )?)?;
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -1,3 +1,4 @@
-//! Bodies of the subcommands; `main.rs` only parses and dispatches.
+//! The bodies of the CLI's subcommands; `main.rs` only parses arguments and dispatches.
 
 pub mod plan;
+pub mod segments;

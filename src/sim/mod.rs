@@ -1,4 +1,17 @@
-//! The closed-loop simulator (DESIGN.md §10).
+//! The closed-loop simulator (DESIGN.md §10): scenario worlds, their geometry, a ray-cast 2D
+//! LiDAR, a seeded random source, the plant and its low-level follower. Pure: no clock, no
+//! tokio; only [`World::load`] reads a file.
 
 pub mod follower;
+pub mod geometry;
+pub mod lidar;
 pub mod plant;
+pub mod raycast;
+pub mod rng;
+pub mod world;
+mod world_raw;
+
+pub use lidar::LidarSim;
+pub use raycast::Ray;
+pub use rng::Rng;
+pub use world::{Expect, Goal, Obstacle, Reference, Shape, Start, World, WorldError};
