@@ -98,19 +98,27 @@ impl CostmapPicture {
 /// The colour map cost pictures use.
 pub const COST_MAP: ColorMap = VIRIDIS_LIKE;
 
+impl CostmapPicture {
+    /// The figure layout [`render_costmap`] uses (so a caller can map world points to the
+    /// pixels of the rendered picture with `Figure::new(&spec).map()`).
+    pub fn figure_spec(&self) -> FigureSpec {
+        FigureSpec {
+            title: self.title.clone(),
+            size_px: self.size_px,
+            bounds: self.view_bounds(),
+            colorbar: Some(ColorBar {
+                map: COST_MAP,
+                range: self.value_range,
+                caption: self.value_label.clone(),
+            }),
+            fill_page: false,
+        }
+    }
+}
+
 /// Draw `pic` as a figure: heat map with colour bar, segments, vehicle, legend.
 pub fn render_costmap(pic: &CostmapPicture) -> Image {
-    let bar = ColorBar {
-        map: COST_MAP,
-        range: pic.value_range,
-        caption: pic.value_label.clone(),
-    };
-    let spec = FigureSpec {
-        title: pic.title.clone(),
-        size_px: pic.size_px,
-        bounds: pic.view_bounds(),
-        colorbar: Some(bar),
-    };
+    let spec = pic.figure_spec();
     let mut fig = Figure::new(&spec);
     let (map, plot) = (*fig.map(), fig.plot_rect());
     let img = fig.plot();
@@ -216,17 +224,7 @@ mod tests {
     }
 
     fn color_at(img: &Image, pic: &CostmapPicture, p_ne_m: [f64; 2]) -> Option<Rgb> {
-        // Re-create the layout the renderer used to find the pixel of a world point.
-        let spec = FigureSpec {
-            title: pic.title.clone(),
-            size_px: pic.size_px,
-            bounds: pic.view_bounds(),
-            colorbar: Some(ColorBar {
-                map: COST_MAP,
-                range: pic.value_range,
-                caption: pic.value_label.clone(),
-            }),
-        };
+        let spec = pic.figure_spec();
         let px = Figure::new(&spec).map().to_px(p_ne_m);
         img.pixel(px[0] as u32, px[1] as u32)
     }

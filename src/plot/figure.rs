@@ -34,6 +34,9 @@ pub struct FigureSpec {
     /// The world region the plot area shows (fitted with equal aspect, never cropped).
     pub bounds: Bounds,
     pub colorbar: Option<ColorBar>,
+    /// Grow `bounds` to the shape of the available plot area so the plot fills the page
+    /// (shows more world, never less); otherwise the plot area is shrunk to `bounds`.
+    pub fill_page: bool,
 }
 
 /// A figure being drawn.
@@ -51,8 +54,7 @@ impl Figure {
     /// Lay out the page for `spec` and paint the background and the grid.
     pub fn new(spec: &FigureSpec) -> Self {
         let image = Image::new(spec.size_px[0], spec.size_px[1], PAGE);
-        let bounds = spec.bounds.sanitized();
-        let (plot, map) = layout(&image, &bounds, &spec.title, spec.colorbar.as_ref());
+        let (plot, map, bounds) = layout(&image, spec);
         let mut fig = Self {
             image,
             map,
@@ -184,22 +186,21 @@ fn label_style(h: HAlign, v: VAlign) -> TextStyle {
 }
 
 /// Place the plot area: margins for labels and colour bar, the largest equal-aspect box for
-/// `bounds`, and the group (labels, box, colour bar) centred on the page.
-fn layout(
-    img: &Image,
-    bounds: &Bounds,
-    title: &str,
-    bar: Option<&ColorBar>,
-) -> (PxRect, TopViewMap) {
+/// the bounds (grown to the area first with `fill_page`), and the group (labels, box,
+/// colour bar) centred on the page. Returns the area, its map and the bounds it shows.
+fn layout(img: &Image, spec: &FigureSpec) -> (PxRect, TopViewMap, Bounds) {
     let (w, h) = (f64::from(img.width()), f64::from(img.height()));
     let cap = f64::from(CAP_H * LABEL_SCALE);
-    let top = if title.is_empty() {
+    let top = if spec.title.is_empty() {
         PAD_PX
     } else {
         2.0 * PAD_PX + f64::from(CAP_H * TITLE_SCALE)
     };
     let bottom = TICK_PX + 5.0 + cap + 12.0 + cap + PAD_PX;
-    let right = bar.map_or(PAD_PX + 10.0, |b| colorbar_margin(b, h - top - bottom));
+    let right = spec
+        .colorbar
+        .as_ref()
+        .map_or(PAD_PX + 10.0, |b| colorbar_margin(b, h - top - bottom));
     let place = |label_w: f64| {
         let left = PAD_PX + cap + 12.0 + label_w + 5.0 + TICK_PX;
         let avail = PxRect {
@@ -208,10 +209,14 @@ fn layout(
             x1: (w - right).max(left + 1.0),
             y1: (h - bottom).max(top + 1.0),
         };
-        let m = TopViewMap::fit(bounds, avail);
+        let mut b = spec.bounds.sanitized();
+        if spec.fill_page {
+            b = b.grown_to_aspect(avail.width() / avail.height());
+        }
+        let m = TopViewMap::fit(&b, avail);
         let (bw, bh) = (
-            m.len_px(bounds.east_m[1] - bounds.east_m[0]),
-            m.len_px(bounds.north_m[1] - bounds.north_m[0]),
+            m.len_px(b.east_m[1] - b.east_m[0]),
+            m.len_px(b.north_m[1] - b.north_m[0]),
         );
         let x0 = (0.5 * (w - (left + bw + right))).max(0.0) + left;
         let y0 = top + 0.5 * (avail.height() - bh).max(0.0);
@@ -221,11 +226,11 @@ fn layout(
             x1: (x0 + bw).round(),
             y1: (y0 + bh).round(),
         };
-        (plot, TopViewMap::fit(bounds, plot))
+        (plot, TopViewMap::fit(&b, plot), b)
     };
     // Two passes: the north labels' width depends on the scale the first pass finds.
-    let (_, m) = place(f64::from(text_width_px("-0.0", LABEL_SCALE)));
-    place(north_label_w(bounds, &m))
+    let (_, m, b) = place(f64::from(text_width_px("-0.0", LABEL_SCALE)));
+    place(north_label_w(&b, &m))
 }
 
 /// Widest north tick label, px.
@@ -353,6 +358,7 @@ mod tests {
                 east_m: [0.0, 4.0],
             },
             colorbar: None,
+            fill_page: false,
         };
         let fig = Figure::new(&spec);
         let p = fig.plot_rect();

@@ -92,19 +92,28 @@ impl TopView {
     }
 }
 
+impl TopView {
+    /// The figure layout [`render_top_view`] uses: a joint-angle colour bar when there are
+    /// footprints, bounds grown to fill the page.
+    pub fn figure_spec(&self) -> FigureSpec {
+        let bar = (!self.footprints.is_empty()).then(|| ColorBar {
+            map: JOINT_ANGLE,
+            range: JOINT_ANGLE_RANGE_RAD,
+            caption: "joint angle (rad)".into(),
+        });
+        FigureSpec {
+            title: self.title.clone(),
+            size_px: self.size_px,
+            bounds: self.view_bounds(),
+            colorbar: bar,
+            fill_page: true,
+        }
+    }
+}
+
 /// Draw `view` as a figure with legend and, when there are footprints, a joint-angle bar.
 pub fn render_top_view(view: &TopView) -> Image {
-    let bar = (!view.footprints.is_empty()).then(|| ColorBar {
-        map: JOINT_ANGLE,
-        range: JOINT_ANGLE_RANGE_RAD,
-        caption: "joint angle (rad)".into(),
-    });
-    let spec = FigureSpec {
-        title: view.title.clone(),
-        size_px: view.size_px,
-        bounds: view.view_bounds(),
-        colorbar: bar,
-    };
+    let spec = view.figure_spec();
     let mut fig = Figure::new(&spec);
     let map = *fig.map();
     let img = fig.plot();
@@ -236,17 +245,7 @@ mod tests {
     use std::f64::consts::FRAC_PI_2;
 
     fn pixel_of(view: &TopView, p_ne_m: [f64; 2]) -> [u32; 2] {
-        let bar = (!view.footprints.is_empty()).then(|| ColorBar {
-            map: JOINT_ANGLE,
-            range: JOINT_ANGLE_RANGE_RAD,
-            caption: "joint angle (rad)".into(),
-        });
-        let spec = FigureSpec {
-            title: view.title.clone(),
-            size_px: view.size_px,
-            bounds: view.view_bounds(),
-            colorbar: bar,
-        };
+        let spec = view.figure_spec();
         let px = Figure::new(&spec).map().to_px(p_ne_m);
         [px[0] as u32, px[1] as u32]
     }

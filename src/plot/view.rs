@@ -78,6 +78,29 @@ impl Bounds {
         }
     }
 
+    /// These bounds grown about their centre (never shrunk) so that east span / north span
+    /// equals `width_over_height`; unchanged for a non-finite or non-positive ratio.
+    pub fn grown_to_aspect(&self, width_over_height: f64) -> Self {
+        let r = width_over_height;
+        if !(r.is_finite() && r > 0.0) {
+            return *self;
+        }
+        let (dn, de) = (
+            self.north_m[1] - self.north_m[0],
+            self.east_m[1] - self.east_m[0],
+        );
+        let [cn, ce] = self.center_ne_m();
+        let (dn, de) = if de < dn * r {
+            (dn, dn * r)
+        } else {
+            (de / r, de)
+        };
+        Self {
+            north_m: [cn - 0.5 * dn, cn + 0.5 * dn],
+            east_m: [ce - 0.5 * de, ce + 0.5 * de],
+        }
+    }
+
     pub fn center_ne_m(&self) -> [f64; 2] {
         [
             0.5 * (self.north_m[0] + self.north_m[1]),
@@ -206,5 +229,9 @@ mod tests {
         assert!(Bounds::around([[f64::NAN, 0.0]], 1.0).is_none());
         let a = Bounds::around([[1.0, 2.0], [3.0, -1.0]], 0.5).unwrap();
         assert_eq!((a.north_m, a.east_m), ([0.5, 3.5], [-1.5, 2.5]));
+        // 3 m × 4 m grown to 2:1 (east:north) → 3 m × 6 m about the same centre.
+        let g = a.grown_to_aspect(2.0);
+        assert_eq!((g.north_m, g.east_m), ([0.5, 3.5], [-2.5, 3.5]));
+        assert_eq!(a.grown_to_aspect(f64::NAN), a);
     }
 }
