@@ -10,9 +10,8 @@ use super::canvas::{Image, Rgb};
 /// Glyph cell width and the advance from one character to the next, px at scale 1.
 pub const GLYPH_W: u32 = 5;
 pub const ADVANCE: u32 = 6;
-/// Cap height (rows 0–6) and full line height with descenders and spacing, px at scale 1.
+/// Cap height (rows 0–6), px at scale 1.
 pub const CAP_H: u32 = 7;
-pub const LINE_H: u32 = 11;
 
 /// `'#'` is ink; missing trailing rows are blank. One glyph per line, so the table reads
 /// as a table.
@@ -143,7 +142,9 @@ pub fn text_width_px(text: &str, scale: u32) -> u32 {
     if n == 0 {
         0
     } else {
-        scale.max(1).saturating_mul((n - 1) * ADVANCE + GLYPH_W)
+        scale
+            .max(1)
+            .saturating_mul((n - 1).saturating_mul(ADVANCE).saturating_add(GLYPH_W))
     }
 }
 

@@ -138,40 +138,11 @@ pub fn draw_legend(img: &mut Image, plot: PxRect, entries: &[LegendEntry]) {
     let label_w = entries
         .iter()
         .map(|e| text_width_px(&e.label, LABEL_SCALE))
-        .max()
-        .unwrap_or(0);
-    let w = PAD_PX + SYMBOL_W_PX + 10.0 + f64::from(label_w) + PAD_PX;
-    let h =
-        ROW_PX * entries.len() as f64 + 2.0 * PAD_PX - (ROW_PX - f64::from(CAP_H * LABEL_SCALE));
-    let inset = 10.0;
-    let corners = [
-        [plot.x1 - inset - w, plot.y0 + inset],
-        [plot.x0 + inset, plot.y0 + inset],
-        [plot.x1 - inset - w, plot.y1 - inset - h],
-        [plot.x0 + inset, plot.y1 - inset - h],
-    ];
-    let ink = |p: &[f64; 2]| {
-        content_pixels(
-            img,
-            PxRect {
-                x0: p[0],
-                y0: p[1],
-                x1: p[0] + w,
-                y1: p[1] + h,
-            },
-        )
-    };
-    let best = corners
-        .iter()
-        .min_by_key(|p| ink(p))
-        .copied()
-        .unwrap_or(corners[0]);
-    let bx = PxRect {
-        x0: best[0].round(),
-        y0: best[1].round(),
-        x1: (best[0] + w).round(),
-        y1: (best[1] + h).round(),
-    };
+        .max();
+    let w = PAD_PX + SYMBOL_W_PX + 10.0 + f64::from(label_w.unwrap_or(0)) + PAD_PX;
+    let cap = f64::from(CAP_H * LABEL_SCALE);
+    let h = ROW_PX * entries.len() as f64 + 2.0 * PAD_PX - (ROW_PX - cap);
+    let bx = emptiest_corner(img, plot, w, h);
     img.fill(
         Shape::new().rect([bx.x0, bx.y0], [bx.x1, bx.y1]),
         WHITE,
@@ -185,13 +156,9 @@ pub fn draw_legend(img: &mut Image, plot: PxRect, entries: &[LegendEntry]) {
         v: VAlign::Middle,
     };
     for (i, e) in entries.iter().enumerate() {
-        let y = bx.y0 + PAD_PX + 0.5 * f64::from(CAP_H * LABEL_SCALE) + ROW_PX * i as f64;
-        draw_symbol(
-            img,
-            &e.symbol,
-            [bx.x0 + PAD_PX + 0.5 * SYMBOL_W_PX, y],
-            SYMBOL_W_PX,
-        );
+        let y = bx.y0 + PAD_PX + 0.5 * cap + ROW_PX * i as f64;
+        let symbol_c = [bx.x0 + PAD_PX + 0.5 * SYMBOL_W_PX, y];
+        draw_symbol(img, &e.symbol, symbol_c, SYMBOL_W_PX);
         draw_text(
             img,
             &e.label,
@@ -199,6 +166,21 @@ pub fn draw_legend(img: &mut Image, plot: PxRect, entries: &[LegendEntry]) {
             &style,
         );
     }
+}
+
+/// The `w × h` px box, inset 10 px in a corner of `plot`, over the least content.
+fn emptiest_corner(img: &Image, plot: PxRect, w: f64, h: f64) -> PxRect {
+    let inset = 10.0;
+    let (left, right) = (plot.x0 + inset, plot.x1 - inset - w);
+    let (top, bottom) = (plot.y0 + inset, plot.y1 - inset - h);
+    let boxes = [[right, top], [left, top], [right, bottom], [left, bottom]].map(|p| PxRect {
+        x0: p[0].round(),
+        y0: p[1].round(),
+        x1: (p[0] + w).round(),
+        y1: (p[1] + h).round(),
+    });
+    let best = boxes.iter().min_by_key(|r| content_pixels(img, **r));
+    *best.unwrap_or(&boxes[0])
 }
 
 /// Pixels in `r` that are neither page nor grid colour (content under a legend there).

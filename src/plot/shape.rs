@@ -210,6 +210,14 @@ mod tests {
     }
 
     #[test]
+    fn cross_is_two_bars_through_the_centre() {
+        let mut s = Shape::new();
+        s.cross([5.0, 5.0], 4.0, 2.0);
+        assert_eq!(s.pieces().len(), 2);
+        assert_eq!(s.bounds(), Some([1.0, 1.0, 9.0, 9.0]));
+    }
+
+    #[test]
     fn star_alternates_radii() {
         let mut s = Shape::new();
         s.star([0.0, 0.0], 10.0, 4.0, 5);

@@ -153,18 +153,6 @@ impl TopViewMap {
     pub fn len_px(&self, len_m: f64) -> f64 {
         len_m * self.px_per_m
     }
-
-    /// The pixel rectangle covering `bounds`.
-    pub fn rect_of(&self, bounds: &Bounds) -> PxRect {
-        let a = self.to_px([bounds.north_m[1], bounds.east_m[0]]);
-        let b = self.to_px([bounds.north_m[0], bounds.east_m[1]]);
-        PxRect {
-            x0: a[0],
-            y0: a[1],
-            x1: b[0],
-            y1: b[1],
-        }
-    }
 }
 
 #[cfg(test)]
