@@ -1,4 +1,7 @@
-//! RGB raster canvas, anti-aliased shape filling, and the world → pixel map of a top view.
+//! RGB raster canvas and anti-aliased shape filling in pixel coordinates. The world → pixel
+//! map of the top view (north up, east right, equal aspect) is [`super::view::TopViewMap`];
+//! the shapes themselves (lines, polylines, discs, rings, polygons, markers) are built with
+//! [`Shape`].
 //!
 //! Pixel coordinates are `[x, y]` in pixels, x to the right, y **down**, origin at the top-left
 //! corner of the top-left pixel; pixel `(i, j)` covers `[i, i + 1) × [j, j + 1)`.

@@ -8,6 +8,7 @@ use super::legend::{ColorBar, LegendEntry, LegendSymbol};
 use super::shape::Shape;
 use super::view::{Bounds, TopViewMap};
 use crate::model::footprint::Footprint;
+use crate::perception::Segment;
 
 /// Colour of the arm bars.
 const ARM: Rgb = [45, 45, 45];
@@ -93,6 +94,11 @@ impl CostmapPicture {
             east_m: [e - half_e, e + half_e],
         }
     }
+}
+
+/// The `(start, end)` pairs of perception's segments, for [`CostmapPicture::segments`].
+pub fn segment_ends(segments: &[Segment]) -> Vec<([f64; 2], [f64; 2])> {
+    segments.iter().map(|s| (s.start_m, s.end_m)).collect()
 }
 
 /// The colour map cost pictures use.
@@ -258,6 +264,16 @@ mod tests {
         let img = render_costmap(&pic);
         assert_eq!(color_at(&img, &pic, [10.1, 20.5]), Some(WHITE));
         assert_eq!(color_at(&img, &pic, [10.0, 19.5]), Some(ARM));
+    }
+
+    #[test]
+    fn perception_segments_convert() {
+        let s = Segment {
+            start_m: [1.0, 2.0],
+            end_m: [3.0, 4.0],
+            cluster: 7,
+        };
+        assert_eq!(segment_ends(&[s]), vec![([1.0, 2.0], [3.0, 4.0])]);
     }
 
     #[test]
