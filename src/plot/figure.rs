@@ -12,7 +12,7 @@ use super::legend::{draw_colorbar, draw_legend, ColorBar, LegendEntry, COLORBAR_
 use super::shape::Shape;
 use super::view::{Bounds, TopViewMap};
 
-/// Text scale of labels and of the title.
+/// Text scale of labels and the largest of the title (smaller when it would not fit).
 pub const LABEL_SCALE: u32 = 2;
 pub const TITLE_SCALE: u32 = 3;
 /// Background of the page and of the plot area, and the colour of grid lines.
@@ -166,14 +166,30 @@ impl Figure {
             LABEL_SCALE,
             BLACK,
         );
+        let (w, scale) = (
+            f64::from(self.image.width()),
+            title_scale(&self.title, self.image.width()),
+        );
+        let half = 0.5 * f64::from(text_width_px(&self.title, scale));
+        // Centred over the plot, shifted as needed to stay on the page.
+        let x = cx.min(w - PAD_PX - half).max(PAD_PX + half);
         let style = TextStyle {
-            scale: TITLE_SCALE,
+            scale,
             color: BLACK,
             h: HAlign::Center,
             v: VAlign::Bottom,
         };
-        draw_text(&mut self.image, &self.title, [cx, p.y0 - 14.0], &style);
+        draw_text(&mut self.image, &self.title, [x, p.y0 - 14.0], &style);
     }
+}
+
+/// The largest title scale (3, 2, 1) at which `title` fits a page `page_w_px` wide.
+fn title_scale(title: &str, page_w_px: u32) -> u32 {
+    let room = page_w_px.saturating_sub(2 * PAD_PX as u32);
+    (1..=TITLE_SCALE)
+        .rev()
+        .find(|s| text_width_px(title, *s) <= room)
+        .unwrap_or(1)
 }
 
 fn label_style(h: HAlign, v: VAlign) -> TextStyle {
@@ -194,7 +210,7 @@ fn layout(img: &Image, spec: &FigureSpec) -> (PxRect, TopViewMap, Bounds) {
     let top = if spec.title.is_empty() {
         PAD_PX
     } else {
-        2.0 * PAD_PX + f64::from(CAP_H * TITLE_SCALE)
+        2.0 * PAD_PX + f64::from(CAP_H * title_scale(&spec.title, img.width()))
     };
     let bottom = TICK_PX + 5.0 + cap + 12.0 + cap + PAD_PX;
     let right = spec
