@@ -23,7 +23,7 @@ const TICK_PX: f64 = 6.0;
 const PAD_PX: f64 = 14.0;
 /// Smallest spacing between axis ticks and between colour-bar ticks, px.
 const AXIS_TICK_SPACING_PX: f64 = 70.0;
-pub(crate) const BAR_TICK_SPACING_PX: f64 = 45.0;
+pub(crate) const BAR_TICK_SPACING_PX: f64 = 70.0;
 
 /// What a figure shows: a title, its size, the world region and an optional colour bar.
 #[derive(Debug, Clone, PartialEq)]
