@@ -6,7 +6,7 @@
 //! draw the content through [`Figure::plot`] (clipped to the plot area) in pixels given by
 //! [`Figure::map`], then [`Figure::finish`] adds frame, ticks, labels, legend and colour bar.
 
-use super::canvas::{Image, PxRect, BLACK, WHITE};
+use super::canvas::{Image, PxRect, Rgb, BLACK, WHITE};
 use super::font::{draw_text, draw_text_up, text_width_px, HAlign, TextStyle, VAlign, CAP_H};
 use super::legend::{draw_colorbar, draw_legend, ColorBar, LegendEntry, COLORBAR_W_PX};
 use super::shape::Shape;
@@ -16,8 +16,8 @@ use super::view::{Bounds, TopViewMap};
 pub const LABEL_SCALE: u32 = 2;
 pub const TITLE_SCALE: u32 = 3;
 /// Background of the page and of the plot area, and the colour of grid lines.
-pub const PAGE: [u8; 3] = WHITE;
-pub const GRID: [u8; 3] = [228, 228, 228];
+pub const PAGE: Rgb = WHITE;
+pub const GRID: Rgb = [228, 228, 228];
 
 const TICK_PX: f64 = 6.0;
 const PAD_PX: f64 = 14.0;
