@@ -14,5 +14,6 @@ pub mod link;
 pub mod model;
 pub mod mpc;
 pub mod perception;
+pub mod plot;
 pub mod reference;
 pub mod sim;

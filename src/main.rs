@@ -8,7 +8,6 @@ use morphoplan::config::Config;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-
 #[derive(Parser)]
 #[command(
     name = "morphoplan",

@@ -53,7 +53,7 @@ pub fn valid_points(
     let tf = BodyToWorld::new(pose, mount_offset_m);
     let quality = scan.quality.as_deref();
     for (i, (&a, &r)) in scan.angles_rad.iter().zip(&scan.ranges_m).enumerate() {
-        let q_ok = quality.map_or(true, |q| q.get(i).map_or(true, |&q| q > 0));
+        let q_ok = quality.is_none_or(|q| q.get(i).is_none_or(|&q| q > 0));
         if !(a.is_finite() && gate.accepts(r) && q_ok) {
             continue;
         }

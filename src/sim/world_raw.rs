@@ -116,7 +116,7 @@ fn validate_reference(r: &Reference) -> Result<(), Invalid> {
 }
 
 fn validate_expect(e: &Expect) -> Result<(), Invalid> {
-    let non_neg = |v: Option<f64>| v.map_or(true, |v| v.is_finite() && v >= 0.0);
+    let non_neg = |v: Option<f64>| v.is_none_or(|v| v.is_finite() && v >= 0.0);
     check(
         non_neg(e.max_mean_deviation_m),
         "expect.max_mean_deviation_m",
