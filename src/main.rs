@@ -38,6 +38,60 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         repeat: usize,
     },
+    /// Fly a scenario in the closed-loop simulator (default: the bundled narrow_window).
+    /// Exit 0 when the scenario's [expect] is met, 1 when not, 2 on bad input.
+    Sim {
+        /// The scenario file (config/scenarios/*.toml); omit for the bundled narrow_window.
+        scenario: Option<PathBuf>,
+        /// Fly every scenario of this folder and print a table.
+        #[arg(long, conflicts_with = "scenario")]
+        all: Option<PathBuf>,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The standard repulsive cost (no cost reduction factor), for the ablation.
+        #[arg(long)]
+        no_crf: bool,
+        /// Seed of the simulator's noise, dropouts and gusts.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the metrics as JSON to this file, or `-` for stdout.
+        #[arg(long)]
+        json: Option<String>,
+        /// Draw a top view (obstacles, reference, flown path, swept footprint) to this PNG.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// Pace the simulation to wall-clock time.
+        #[arg(long)]
+        realtime: bool,
+    },
+    /// Ray-cast one LiDAR scan of a scenario from a pose, extract its segments, and draw the
+    /// obstacle cost J_o over a square grid around the pose (a PNG, optionally a CSV).
+    Costmap {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The pose `north,east,yaw` (m, m, rad), at the scenario's start altitude.
+        #[arg(long, allow_hyphen_values = true)]
+        at: String,
+        /// The standard repulsive cost (no cost reduction factor).
+        #[arg(long)]
+        no_crf: bool,
+        /// Half the side of the square grid, m.
+        #[arg(long, default_value_t = 3.0)]
+        extent: f64,
+        /// Grid cell size, m.
+        #[arg(long, default_value_t = 0.02)]
+        resolution: f64,
+        /// The picture to write.
+        #[arg(long)]
+        png: PathBuf,
+        /// Also write the grid as CSV `north_m,east_m,cost,mu,d_star_m`.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
     /// Turn a scan file (CSV `angle_rad,range_m[,quality]`) into world-frame obstacle
     /// segments, printed as JSON.
     Segments {
@@ -94,6 +148,58 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => {
             let cfg = load_config(config.as_ref())?;
             emit(&cli::plan::run(&problem, &cfg, repeat)?)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sim {
+            scenario,
+            all,
+            config,
+            no_crf,
+            seed,
+            json,
+            png,
+            realtime,
+        } => {
+            let args = cli::sim::SimArgs {
+                config: load_config(config.as_ref())?,
+                no_crf,
+                seed,
+                realtime,
+                quiet: false,
+            };
+            let ok = match all {
+                Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref())?,
+                None => {
+                    cli::sim::run_one(scenario.as_deref(), &args, json.as_deref(), png.as_deref())?
+                }
+            };
+            Ok(if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Command::Costmap {
+            scenario,
+            at,
+            no_crf,
+            extent,
+            resolution,
+            png,
+            csv,
+            config,
+        } => {
+            let cfg = load_config(config.as_ref())?;
+            let args = cli::costmap::CostmapArgs {
+                scenario: &scenario,
+                at: &at,
+                no_crf,
+                extent_m: extent,
+                resolution_m: resolution,
+                png: &png,
+                csv: csv.as_deref(),
+            };
+            eprintln!("{}", cli::costmap::run(&args, &cfg)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Segments { scan, pose, config } => {

@@ -1,4 +1,6 @@
 //! The bodies of the CLI's subcommands; `main.rs` only parses arguments and dispatches.
 
+pub mod costmap;
 pub mod plan;
 pub mod segments;
+pub mod sim;

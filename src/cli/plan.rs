@@ -6,6 +6,7 @@ use morphoplan::config::Config;
 use morphoplan::model::{ix, State, NX};
 use morphoplan::mpc::{PlanStatus, Planner, PlannerInput, PlannerOutput, WallClock};
 use morphoplan::perception::Segment;
+use morphoplan::sim::metrics::percentile;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -83,16 +84,6 @@ struct Output {
     plan: PlanJson,
 }
 
-/// The p-th percentile (nearest rank) of `v`, sorted in place.
-pub fn percentile(v: &mut [f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
-    v[rank.clamp(1, v.len()) - 1]
-}
-
 pub fn status_name(s: &PlanStatus) -> String {
     match s {
         PlanStatus::Converged => "Converged".into(),
@@ -103,7 +94,7 @@ pub fn status_name(s: &PlanStatus) -> String {
     }
 }
 
-fn to_json(out: &PlannerOutput, repeats: usize, times: &mut [f64]) -> Output {
+fn to_json(out: &PlannerOutput, repeats: usize, times: &[f64]) -> Output {
     let p = &out.plan;
     Output {
         status: status_name(&out.status),
@@ -156,21 +147,5 @@ pub fn run(problem: &Path, cfg: &Config, repeat: usize) -> Result<String> {
         last = Some(out);
     }
     let out = last.expect("at least one repeat");
-    Ok(serde_json::to_string_pretty(&to_json(
-        &out, repeats, &mut times,
-    ))?)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::percentile;
-
-    #[test]
-    fn nearest_rank_percentiles() {
-        let mut v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
-        assert_eq!(percentile(&mut v, 50.0), 50.0);
-        assert_eq!(percentile(&mut v, 99.0), 99.0);
-        assert_eq!(percentile(&mut v, 100.0), 100.0);
-        assert_eq!(percentile(&mut [7.0], 99.0), 7.0);
-    }
+    Ok(serde_json::to_string_pretty(&to_json(&out, repeats, &times))?)
 }

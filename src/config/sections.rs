@@ -350,8 +350,10 @@ pub struct ReferenceConfig {
     pub speed_horizontal_mps: f64,
     /// Nominal vertical travel speed along the path, m/s. Default 0.5; > 0.
     pub speed_vertical_mps: f64,
-    /// Below this planned speed the yaw reference (travel axis) is held, m/s. Default 0.05; ≥ 0.
-    pub yaw_hold_speed_mps: f64,
+    /// The yaw reference's travel direction at a node is measured to the first later planned
+    /// node at least this far away, and held where none is (DESIGN.md §7 holds it below
+    /// 5 cm/s; a baseline also ignores millimetre wiggles), m. Default 0.15; > 0.
+    pub yaw_baseline_m: f64,
     /// d_min: safety distance kept between the vehicle and an obstacle, m. Default 0.16
     /// (Table II); ≥ 0.
     pub d_min_m: f64,
@@ -367,7 +369,7 @@ impl Default for ReferenceConfig {
         Self {
             speed_horizontal_mps: 0.2,
             speed_vertical_mps: 0.5,
-            yaw_hold_speed_mps: 0.05,
+            yaw_baseline_m: 0.15,
             d_min_m: 0.16,
             joint_ray_length_m: 0.5,
             fold_lookahead_s: 1.0,
@@ -380,7 +382,7 @@ impl ReferenceConfig {
         let mut c = Checker::new("reference", out);
         c.positive("speed_horizontal_mps", self.speed_horizontal_mps);
         c.positive("speed_vertical_mps", self.speed_vertical_mps);
-        c.non_negative("yaw_hold_speed_mps", self.yaw_hold_speed_mps);
+        c.positive("yaw_baseline_m", self.yaw_baseline_m);
         c.non_negative("d_min_m", self.d_min_m);
         c.positive("joint_ray_length_m", self.joint_ray_length_m);
         c.non_negative("fold_lookahead_s", self.fold_lookahead_s);
@@ -491,6 +493,10 @@ pub struct SimConfig {
     pub gust_std_mps2: f64,
     /// Correlation time of the gusts, s. Default 1.0; > 0.
     pub gust_time_constant_s: f64,
+    /// Apply `mpc.time_budget_ms` on the wall clock inside the simulator. Default false: the
+    /// iteration cap alone stops the SQP, so a run is reproducible whatever the machine's load
+    /// (solve times are still measured and reported).
+    pub wall_clock_budget: bool,
 }
 
 impl Default for SimConfig {
@@ -513,6 +519,7 @@ impl Default for SimConfig {
             thrust_scale: 1.0,
             gust_std_mps2: 0.0,
             gust_time_constant_s: 1.0,
+            wall_clock_budget: false,
         }
     }
 }

@@ -110,6 +110,7 @@ pub struct Planner {
     guess_x: Vec<State>,
     guess_u: Vec<Input>,
     have_plan: bool,
+    cold_next: bool,
     last_time_s: f64,
     failures: usize,
     fallback_after: usize,
@@ -143,6 +144,7 @@ impl Planner {
             guess_x: vec![[0.0; NX]; n + 1],
             guess_u: vec![[0.0; NU]; n],
             have_plan: false,
+            cold_next: false,
             last_time_s: 0.0,
             failures: 0,
             fallback_after: cfg.safety.fallback_after_failures,
@@ -280,7 +282,8 @@ impl Planner {
     fn warm_start(&mut self, x0: &State, t_s: f64) -> bool {
         let n = self.ocp.n;
         let shift = ((t_s - self.last_time_s) / self.ocp.dt_s).round();
-        let warm = self.have_plan && shift >= 0.0 && shift <= n as f64;
+        let warm = self.have_plan && !self.cold_next && shift >= 0.0 && shift <= n as f64;
+        self.cold_next = false;
         if warm {
             // Stage k of the new plan is stage k + s of the old one; past the old horizon,
             // hold the last input and integrate the model.
@@ -323,6 +326,9 @@ impl Planner {
             return PlanStatus::QpFailed { error };
         }
         self.hold_plan(x0);
+        // The braking plan is not dynamically consistent: warm-starting from it would hand
+        // the SQP large defects, so the next cycle starts cold.
+        self.cold_next = true;
         let why = if warm {
             format!("{} consecutive failures; last: {error}", self.failures)
         } else {

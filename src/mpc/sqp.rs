@@ -15,6 +15,9 @@ use super::Clock;
 use crate::model::{Input, Linearization, State, NU, NX};
 use crate::reference::StageRef;
 
+/// The largest Levenberg–Marquardt damping the adaptation reaches.
+const MAX_DAMPING: f64 = 10.0;
+
 /// When the SQP must stop: `at_s` on `clock`.
 #[derive(Clone, Copy)]
 pub struct Deadline<'a> {
@@ -76,6 +79,8 @@ pub struct Sqp {
     trial_x: Vec<State>,
     trial_u: Vec<Input>,
     rho: f64,
+    /// The current Levenberg–Marquardt damping (adapted within a solve).
+    lm: f64,
 }
 
 impl Sqp {
@@ -88,7 +93,8 @@ impl Sqp {
             lin: vec![zero; n],
             trial_x: vec![[0.0; NX]; n + 1],
             trial_u: vec![[0.0; NU]; n],
-            rho: 1.0,
+            rho: 0.0,
+            lm: settings.levenberg,
         }
     }
 
@@ -100,7 +106,7 @@ impl Sqp {
         u: &[Input],
         refs: &[StageRef],
     ) {
-        let lm = self.settings.levenberg;
+        let lm = self.lm;
         for k in 0..ocp.n {
             self.lin[k] = ocp.disc.linearize(&x[k], &u[k]);
             self.qp.set_dynamics(k, &self.lin[k], &x[k + 1]);
@@ -148,6 +154,10 @@ impl Sqp {
             self.settings.max_iterations.max(1)
         };
         let mut last_iter_s: f64 = 0.0;
+        // Each solve starts from the configured damping and a fresh penalty: the last cycle's
+        // multipliers say nothing about this problem's scale.
+        self.lm = self.settings.levenberg;
+        self.rho = 0.0;
         let status = loop {
             let t0 = clock.now_s();
             self.linearize(ocp, x0, x, u, refs);
@@ -177,7 +187,9 @@ impl Sqp {
             }
             have_duals = true;
             iterations += 1;
-            let accepted = self.line_search(ocp, x0, refs, x, u);
+            let step = self.line_search(ocp, x0, refs, x, u);
+            self.adapt_damping(step);
+            let accepted = step.is_some();
             let t3 = clock.now_s();
             times.line_search_s += t3 - t2;
             last_iter_s = t3 - t0;
@@ -199,8 +211,21 @@ impl Sqp {
         }
     }
 
-    /// Backtracking on the ℓ1 merit along the QP step; returns false when no step length
-    /// gives sufficient decrease (the iterate is then left unchanged).
+    /// Levenberg–Marquardt adaptation, a trust region in effect: a full step relaxes the
+    /// damping towards the configured value; a shortened or rejected step means the QP's
+    /// quadratic model overreached, so the next QP is damped harder. Measured in closed loop:
+    /// with a fixed 1e-4, full steps on a poor warm start raised the merit 15-fold and the line
+    /// search crawled at step 1/32 for 20 iterations.
+    fn adapt_damping(&mut self, step: Option<f64>) {
+        let base = self.settings.levenberg.max(1e-8);
+        self.lm = match step {
+            Some(a) if a >= 1.0 => (self.lm * 0.25).max(self.settings.levenberg),
+            _ => (self.lm.max(base) * 8.0).min(MAX_DAMPING),
+        };
+    }
+
+    /// Backtracking on the ℓ1 merit along the QP step; returns the accepted step length, or
+    /// None when none gives sufficient decrease (the iterate is then left unchanged).
     fn line_search(
         &mut self,
         ocp: &mut Ocp,
@@ -208,7 +233,7 @@ impl Sqp {
         refs: &[StageRef],
         x: &mut [State],
         u: &mut [Input],
-    ) -> bool {
+    ) -> Option<f64> {
         let m_eq = self.qp.m_eq();
         let lam = self.qp.duals[..m_eq]
             .iter()
@@ -233,11 +258,11 @@ impl Sqp {
             if self.settings.rti || phi <= phi0 + 1e-4 * alpha * slope.min(0.0) + slack {
                 x.copy_from_slice(&self.trial_x);
                 u.copy_from_slice(&self.trial_u);
-                return true;
+                return Some(alpha);
             }
             alpha *= 0.5;
         }
-        false
+        None
     }
 
     fn trial(&mut self, alpha: f64, x: &[State], u: &[Input]) {

@@ -96,14 +96,8 @@ impl ReferenceBuilder {
                 self.plan_ne.clear();
                 self.plan_ne
                     .extend(g[..nodes].iter().map(|x| [x[ix::PN], x[ix::PE]]));
-                let hold = self.cfg.yaw_hold_speed_mps;
-                yaw::travel_axis(
-                    &self.plan_ne,
-                    self.dt_s,
-                    hold,
-                    x0[ix::YAW],
-                    &mut self.scratch,
-                );
+                let baseline = self.cfg.yaw_baseline_m;
+                yaw::travel_axis(&self.plan_ne, baseline, x0[ix::YAW], &mut self.scratch);
             }
             None => {
                 self.plan_ne.clear();

@@ -20,23 +20,26 @@ pub fn axis_near(psi: f64, near: f64) -> f64 {
     }
 }
 
-/// Yaw references for nodes 0..=N from planned horizontal positions (north, east) `plan_ne_m`
-/// spaced `dt_s` apart: ψ_j = atan2(Δeast, Δnorth) of successive nodes as a travel axis —
-/// held while the planned speed is below `hold_speed_mps`, the half turn nearer the previous
-/// node's reference chosen, continuous from `current_yaw_rad` — and ψ_N = ψ_{N−1}.
-pub fn travel_axis(
-    plan_ne_m: &[[f64; 2]],
-    dt_s: f64,
-    hold_speed_mps: f64,
-    current_yaw_rad: f64,
-    out: &mut [f64],
-) {
+/// Yaw references for nodes 0..=N from planned horizontal positions (north, east) `plan_ne_m`:
+/// the paper's ψ_j = atan2(Δeast, Δnorth) along the previous plan, made a travel axis — the
+/// half turn nearer the previous node's reference, continuous from `current_yaw_rad` — and
+/// held where the plan does not move.
+///
+/// Deviation from the paper and DESIGN.md §7 ("successive positions"): the direction at node j
+/// is measured to the first later node at least `baseline_m` away, and held when no node of the
+/// rest of the horizon is that far. At 0.2 m/s successive nodes are 2 cm apart, so 2 mm of
+/// lateral wiggle in a plan's tail is a 0.1 rad reference; yawing while pitched moves the plan
+/// sideways, which feeds the next reference. Measured in closed loop on narrow_window: the
+/// successive-node reference wound up to ±3.5 rad within 0.3 s and the flight diverged.
+pub fn travel_axis(plan_ne_m: &[[f64; 2]], baseline_m: f64, current_yaw_rad: f64, out: &mut [f64]) {
     let mut prev = current_yaw_rad;
     for (j, o) in out.iter_mut().enumerate() {
-        if let (Some(a), Some(b)) = (plan_ne_m.get(j), plan_ne_m.get(j + 1)) {
-            let (dn, de) = (b[0] - a[0], b[1] - a[1]);
-            if dn.hypot(de) > hold_speed_mps * dt_s {
-                prev = axis_near(de.atan2(dn), prev);
+        if let Some(a) = plan_ne_m.get(j) {
+            let far = plan_ne_m[j + 1..]
+                .iter()
+                .find(|b| (b[0] - a[0]).hypot(b[1] - a[1]) >= baseline_m);
+            if let Some(b) = far {
+                prev = axis_near((b[1] - a[1]).atan2(b[0] - a[0]), prev);
             }
         }
         *o = prev;
@@ -64,7 +67,7 @@ mod tests {
             .map(|k| [-0.05 * k as f64, 0.002 * (k as f64 - 2.5).powi(3)])
             .collect();
         let mut out = [0.0; 6];
-        travel_axis(&plan, 0.1, 0.05, 3.1, &mut out);
+        travel_axis(&plan, 0.1, 3.1, &mut out);
         for w in out.windows(2) {
             assert!((w[1] - w[0]).abs() < 0.5, "{out:?}");
         }
@@ -74,15 +77,27 @@ mod tests {
     #[test]
     fn holds_on_tiny_steps_and_takes_the_nearer_half_turn() {
         // GIVEN a plan moving south at 0.2 m/s while the vehicle faces north
-        let plan: Vec<[f64; 2]> = (0..4).map(|k| [-0.02 * k as f64, 0.0]).collect();
+        let plan: Vec<[f64; 2]> = (0..12).map(|k| [-0.02 * k as f64, 0.0]).collect();
         let mut out = [9.0; 4];
-        travel_axis(&plan, 0.1, 0.05, 0.1, &mut out);
+        travel_axis(&plan, 0.15, 0.1, &mut out);
         // THEN the axis is north (0), not south (π): no half turn
         assert!(out.iter().all(|y| y.abs() < 1e-12), "{out:?}");
         // GIVEN a hovering plan THEN the current yaw is held
         let still = [[0.0, 0.0]; 4];
-        travel_axis(&still, 0.1, 0.05, 0.7, &mut out);
+        travel_axis(&still, 0.15, 0.7, &mut out);
         assert_eq!(out, [0.7; 4]);
+    }
+
+    #[test]
+    fn millimetre_wiggles_do_not_steer_the_axis() {
+        // GIVEN a plan north at 2 cm per node with ±2 mm lateral wiggle
+        let plan: Vec<[f64; 2]> = (0..26)
+            .map(|k| [0.02 * k as f64, if k % 2 == 0 { 0.002 } else { -0.002 }])
+            .collect();
+        let mut out = [0.0; 26];
+        travel_axis(&plan, 0.15, 0.0, &mut out);
+        // THEN every node's axis is within 0.03 rad of north (atan2(0.004, 0.15))
+        assert!(out.iter().all(|y| y.abs() < 0.03), "{out:?}");
     }
 
     #[test]

@@ -5,9 +5,11 @@
 pub mod follower;
 pub mod geometry;
 pub mod lidar;
+pub mod metrics;
 pub mod plant;
 pub mod raycast;
 pub mod rng;
+pub mod runner;
 pub mod world;
 mod world_raw;
 

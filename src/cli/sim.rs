@@ -1,0 +1,250 @@
+//! `morphoplan sim [SCENARIO.toml] [--all DIR] …`: closed-loop flights with a progress line, a
+//! one-screen summary, JSON metrics and a top-view picture.
+
+use super::plan::status_name;
+use anyhow::{Context, Result};
+use morphoplan::config::Config;
+use morphoplan::mpc::WallClock;
+use morphoplan::plot::{render_top_view, save_png, TopView};
+use morphoplan::sim::metrics::Metrics;
+use morphoplan::sim::runner::{self, CycleEvent, SimResult};
+use morphoplan::sim::World;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The scenario flown when none is named (bundled, so a fresh clone can fly it).
+pub const DEFAULT_SCENARIO: &str = include_str!("../../config/scenarios/narrow_window.toml");
+
+/// Options shared by single and `--all` runs.
+pub struct SimArgs {
+    pub config: Config,
+    pub no_crf: bool,
+    pub seed: Option<u64>,
+    pub realtime: bool,
+    pub quiet: bool,
+}
+
+impl SimArgs {
+    fn effective(&self) -> Config {
+        let mut c = self.config.clone();
+        if self.no_crf {
+            c.cost.crf = false;
+        }
+        if let Some(s) = self.seed {
+            c.sim.seed = s;
+        }
+        c
+    }
+}
+
+/// Loads a scenario file, or the bundled default when `path` is None.
+pub fn load_world(path: Option<&Path>) -> Result<World> {
+    Ok(match path {
+        Some(p) => World::load(p)?,
+        None => World::from_toml_str(DEFAULT_SCENARIO, Path::new("<bundled narrow_window.toml>"))?,
+    })
+}
+
+/// Flies one scenario, printing progress to stderr.
+pub fn fly(world: &World, args: &SimArgs) -> SimResult {
+    let cfg = args.effective();
+    let clock = WallClock::new();
+    let wall = WallClock::new();
+    let mut next_report = 0.0;
+    let mut err = std::io::stderr();
+    let mut observer = |e: &CycleEvent| {
+        if args.realtime {
+            use morphoplan::mpc::Clock;
+            let lag = e.t_s - wall.now_s();
+            if lag > 0.0 {
+                std::thread::sleep(std::time::Duration::from_secs_f64(lag));
+            }
+        }
+        if !args.quiet && e.t_s >= next_report {
+            next_report += 2.0;
+            let (status, ms) = match e.output {
+                Ok(o) => (status_name(&o.status), o.timings.total_ms),
+                Err(x) => (format!("rejected: {x}"), 0.0),
+            };
+            let s = e.state;
+            let _ = writeln!(
+                err,
+                "  t {:5.1} s  north {:6.2}  east {:6.2}  alt {:4.2}  joint {:4.2} rad  segments {:2}  solve {:5.1} ms  {}",
+                e.t_s, s[0], s[1], -s[2], s[12], e.segments.len(), ms, status
+            );
+        }
+    };
+    runner::run(world, &cfg, &clock, &mut observer)
+}
+
+/// The one-screen summary of a run.
+pub fn summary(m: &Metrics) -> String {
+    let p = &m.planner;
+    let verdict = if m.expect_met {
+        "PASS".to_string()
+    } else {
+        format!("FAIL ({})", m.expect_failures.join("; "))
+    };
+    format!(
+        "scenario {} (reduction factor {}, seed {})\n\
+         reached goal {}  collided {}  time to goal {}\n\
+         min clearance {:.3} m  mean deviation {:.3} m  max deviation {:.3} m  max joint angle {:.3} rad\n\
+         planner: {} cycles, solve p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms, {:.2} SQP iterations/cycle, \
+         {} failures, {} deadline misses\n\
+         expectations: {verdict}",
+        m.scenario,
+        if m.crf { "on" } else { "off" },
+        m.seed,
+        m.reached_goal,
+        m.collided,
+        m.time_to_goal_s.map_or("-".into(), |t| format!("{t:.1} s")),
+        m.min_clearance_m,
+        m.mean_deviation_m,
+        m.max_deviation_m,
+        m.max_joint_angle_rad,
+        p.cycles,
+        p.solve_ms_p50,
+        p.solve_ms_p99,
+        p.solve_ms_max,
+        p.sqp_iterations_mean,
+        p.failures,
+        p.deadline_misses,
+    )
+}
+
+/// The top view of a finished run.
+pub fn picture(world: &World, res: &SimResult, png: &Path) -> Result<()> {
+    let alt = world.start.altitude_m;
+    let view = TopView {
+        title: format!(
+            "{}: {} (reduction factor {})",
+            world.name,
+            if res.metrics.success {
+                "success"
+            } else {
+                "failure"
+            },
+            if res.metrics.crf { "on" } else { "off" }
+        ),
+        obstacles: world
+            .obstacles
+            .iter()
+            .filter_map(|o| o.outline_at(alt))
+            .collect(),
+        reference_ne_m: world
+            .reference
+            .waypoints_m
+            .iter()
+            .map(|w| [w[0], w[1]])
+            .collect(),
+        flown_ne_m: res.trace.path_ne_m.clone(),
+        footprints: res.trace.footprints.clone(),
+        start_ne_m: Some(world.start.position_m),
+        goal_ne_m: Some(world.goal.position_m),
+        goal_tolerance_m: world.goal.tolerance_m,
+        ..TopView::default()
+    };
+    save_png(&render_top_view(&view), png)?;
+    Ok(())
+}
+
+/// `sim SCENARIO`: returns whether the expectations were met.
+pub fn run_one(
+    path: Option<&Path>,
+    args: &SimArgs,
+    json: Option<&str>,
+    png: Option<&Path>,
+) -> Result<bool> {
+    let world = load_world(path)?;
+    eprintln!(
+        "flying {} ({:.0} s limit): {}",
+        world.name, world.duration_s, world.description
+    );
+    let res = fly(&world, args);
+    println!("{}", summary(&res.metrics));
+    if let Some(j) = json {
+        let text = serde_json::to_string_pretty(&res.metrics)?;
+        if j == "-" {
+            println!("{text}");
+        } else {
+            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
+        }
+    }
+    if let Some(p) = png {
+        picture(&world, &res, p)?;
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(res.metrics.expect_met)
+}
+
+/// `sim --all DIR`: every scenario of a folder, as a table. Returns whether all passed.
+pub fn run_all(dir: &Path, args: &SimArgs, json: Option<&str>) -> Result<bool> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot read folder", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    anyhow::ensure!(
+        !files.is_empty(),
+        "{}: no scenario files (*.toml)",
+        dir.display()
+    );
+    let mut rows = Vec::new();
+    for f in &files {
+        let world = load_world(Some(f))?;
+        eprintln!("flying {} …", world.name);
+        rows.push(
+            fly(
+                &world,
+                &SimArgs {
+                    quiet: true,
+                    config: args.config.clone(),
+                    ..*args
+                },
+            )
+            .metrics,
+        );
+    }
+    println!("{}", table(&rows));
+    if let Some(j) = json {
+        let text = serde_json::to_string_pretty(&rows)?;
+        if j == "-" {
+            println!("{text}");
+        } else {
+            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
+        }
+    }
+    Ok(rows.iter().all(|m| m.expect_met))
+}
+
+/// A Markdown table of runs.
+pub fn table(rows: &[Metrics]) -> String {
+    let mut s = String::from(
+        "| scenario | crf | success | time to goal (s) | min clearance (m) | mean dev (m) | max joint (rad) | solve p50 / p99 (ms) | SQP it | expect |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in rows {
+        s += &format!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.1} / {:.1} | {:.2} | {} |\n",
+            m.scenario,
+            if m.crf { "on" } else { "off" },
+            if m.success {
+                "yes"
+            } else if m.collided {
+                "collided"
+            } else {
+                "no"
+            },
+            m.time_to_goal_s.map_or("-".into(), |t| format!("{t:.1}")),
+            m.min_clearance_m,
+            m.mean_deviation_m,
+            m.max_joint_angle_rad,
+            m.planner.solve_ms_p50,
+            m.planner.solve_ms_p99,
+            m.planner.sqp_iterations_mean,
+            if m.expect_met { "met" } else { "NOT met" },
+        );
+    }
+    s
+}

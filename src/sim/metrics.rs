@@ -1,0 +1,156 @@
+//! Closed-loop metrics (scenarios README): the footprint collision check at every plant step,
+//! deviation from the reference, and the planner's timing statistics.
+
+use super::world::{Expect, World};
+use crate::model::footprint::Footprint;
+use crate::model::{ix, State, VehicleParams};
+use serde::Serialize;
+
+/// Smallest distance between the footprint (four prop discs and the two arm bars at the
+/// current α and yaw) and any obstacle at the vehicle's altitude, m; ≤ 0 means contact.
+pub fn footprint_clearance_m(world: &World, prm: &VehicleParams, x: &State) -> f64 {
+    let alt = -x[ix::PD];
+    let fp = Footprint::at(prm, [x[ix::PN], x[ix::PE]], x[ix::YAW], x[ix::ALPHA]);
+    let discs = fp
+        .rotors_m
+        .iter()
+        .map(|r| world.distance_to_obstacles(*r, alt) - fp.prop_radius_m);
+    let arms = fp
+        .arms_m
+        .iter()
+        .map(|a| world.segment_distance(a[0], a[1], alt));
+    discs.chain(arms).fold(f64::INFINITY, f64::min)
+}
+
+/// Horizontal distance from `p` to the polyline through `wps` ([north, east, …]), m.
+pub fn distance_to_polyline_m(p: [f64; 2], wps: &[[f64; 3]]) -> f64 {
+    if wps.len() == 1 {
+        return (p[0] - wps[0][0]).hypot(p[1] - wps[0][1]);
+    }
+    wps.windows(2)
+        .map(|w| crate::geom::point_segment_distance(p, [w[0][0], w[0][1]], [w[1][0], w[1][1]]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Planner statistics over a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlannerStats {
+    pub cycles: usize,
+    pub solve_ms_p50: f64,
+    pub solve_ms_p99: f64,
+    pub solve_ms_max: f64,
+    pub sqp_iterations_mean: f64,
+    /// Cycles without a usable new plan.
+    pub failures: usize,
+    /// Cycles over the 100 ms period.
+    pub deadline_misses: usize,
+}
+
+/// Everything `morphoplan sim --json` reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    pub scenario: String,
+    pub crf: bool,
+    pub seed: u64,
+    pub reached_goal: bool,
+    pub collided: bool,
+    pub success: bool,
+    pub time_to_goal_s: Option<f64>,
+    pub min_clearance_m: f64,
+    pub mean_deviation_m: f64,
+    pub max_deviation_m: f64,
+    pub max_joint_angle_rad: f64,
+    pub planner: PlannerStats,
+    /// Whether the scenario's `[expect]` is met, and why not.
+    pub expect_met: bool,
+    pub expect_failures: Vec<String>,
+}
+
+/// The p-th percentile (nearest rank) of `v`; NaN when empty.
+pub fn percentile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * s.len() as f64).ceil() as usize;
+    s[rank.clamp(1, s.len()) - 1]
+}
+
+/// Checks `[expect]` against the metrics; returns the unmet expectations.
+pub fn check_expect(e: &Expect, m: &Metrics) -> Vec<String> {
+    let mut out = Vec::new();
+    if e.reach_goal == Some(true) && !m.success {
+        out.push(if m.collided {
+            "collided".into()
+        } else {
+            "did not reach the goal in time".into()
+        });
+    }
+    if e.must_fold == Some(true) && m.max_joint_angle_rad <= 1.0 {
+        out.push(format!(
+            "never folded (max joint angle {:.3} rad <= 1.0)",
+            m.max_joint_angle_rad
+        ));
+    }
+    if let Some(lim) = e.max_mean_deviation_m {
+        if m.mean_deviation_m.is_nan() || m.mean_deviation_m > lim {
+            out.push(format!(
+                "mean deviation {:.3} m > {lim} m",
+                m.mean_deviation_m
+            ));
+        }
+    }
+    if let Some(lim) = e.max_joint_angle_rad {
+        if m.max_joint_angle_rad.is_nan() || m.max_joint_angle_rad > lim {
+            out.push(format!(
+                "joint angle {:.3} rad > {lim} rad",
+                m.max_joint_angle_rad
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
+        assert_eq!(percentile(&v, 50.0), 50.0);
+        assert_eq!(percentile(&v, 99.0), 99.0);
+        assert_eq!(percentile(&v, 100.0), 100.0);
+        assert_eq!(percentile(&[7.0], 99.0), 7.0);
+        assert!(percentile(&[], 50.0).is_nan());
+    }
+
+    #[test]
+    fn polyline_distance() {
+        let wps = [[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [2.0, 2.0, 1.0]];
+        assert!((distance_to_polyline_m([1.0, 0.5], &wps) - 0.5).abs() < 1e-12);
+        assert!((distance_to_polyline_m([3.0, 1.0], &wps) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clearance_sees_the_props_not_only_the_centre() {
+        // GIVEN a wall 0.3 m east of an unfolded vehicle: its right props (0.161 m out, radius
+        // 0.08) leave 0.3 − 0.241 = 0.059 m; folded (props on body x) 0.3 − 0.08 = 0.22 m
+        let text = "name='w'\ndescription=''\nduration_s=1.0\n[start]\nposition_m=[0.0,0.0]\naltitude_m=1.0\nyaw_rad=0.0\n\
+                    [goal]\nposition_m=[1.0,0.0]\naltitude_m=1.0\ntolerance_m=0.3\n[reference]\nwaypoints_m=[[0.0,0.0,1.0],[1.0,0.0,1.0]]\n\
+                    [[obstacles]]\nshape='box'\ncenter_m=[0.0,0.8]\nsize_m=[4.0,1.0]\nyaw_rad=0.0\nheight_m=[0.0,2.0]\n";
+        let w = World::from_toml_str(text, Path::new("w.toml")).unwrap();
+        let prm = VehicleParams::default();
+        let mut x = crate::model::hover_state([0.0, 0.0, -1.0], 0.0);
+        let unfolded = footprint_clearance_m(&w, &prm, &x);
+        let half = crate::model::footprint::half_width_m(&prm, 0.0);
+        assert!((unfolded - (0.3 - half)).abs() < 1e-6, "{unfolded}");
+        x[ix::ALPHA] = std::f64::consts::FRAC_PI_2;
+        assert!((footprint_clearance_m(&w, &prm, &x) - 0.22).abs() < 1e-6);
+        // Above the wall's top there is nothing to hit.
+        x[ix::PD] = -2.5;
+        assert!(footprint_clearance_m(&w, &prm, &x) > 1.0);
+    }
+}

@@ -1,0 +1,272 @@
+//! The closed loop, exactly as the daemon runs the planner: at 10 Hz a ray-cast scan → segment
+//! extraction → `Planner::step` → setpoint shaping; between cycles the follower at its rate
+//! and the plant at its rate. Simulated time; the planner sees only its LiDAR, never the
+//! scenario geometry. Pure: the wall clock for solve times is passed in, and progress, pacing
+//! and recording happen in the caller's observer.
+
+use super::follower::Follower;
+use super::lidar::LidarSim;
+use super::metrics::{self, check_expect, footprint_clearance_m, Metrics, PlannerStats};
+use super::plant::Plant;
+use super::rng::Rng;
+use super::world::World;
+use crate::config::Config;
+use crate::link::setpoint::{self, Setpoint};
+use crate::model::footprint::Footprint;
+use crate::model::{hover_state, ix, State, VehicleParams};
+use crate::mpc::{Clock, Planner, PlannerInput, PlannerOutput};
+use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
+
+/// The planner rate, Hz (DESIGN.md: 10 Hz).
+pub const PLANNER_RATE_HZ: f64 = 10.0;
+
+/// What the observer sees after each planner cycle.
+pub struct CycleEvent<'a> {
+    pub t_s: f64,
+    pub state: &'a State,
+    pub scan: &'a Scan,
+    pub segments: &'a [Segment],
+    /// The planner's output (Err: the input was rejected).
+    pub output: &'a Result<PlannerOutput, crate::mpc::PlannerError>,
+    pub setpoint: &'a Setpoint,
+}
+
+/// The flown trajectory, for pictures.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// Horizontal positions at 20 Hz.
+    pub path_ne_m: Vec<[f64; 2]>,
+    /// Footprints every 0.25 s with their joint angle.
+    pub footprints: Vec<(Footprint, f64)>,
+}
+
+/// A finished run.
+pub struct SimResult {
+    pub metrics: Metrics,
+    pub trace: Trace,
+}
+
+/// A horizontal gust: an Ornstein–Uhlenbeck acceleration per axis with the configured
+/// standard deviation and correlation time.
+struct Gust {
+    a: [f64; 2],
+    std: f64,
+    tau: f64,
+}
+
+impl Gust {
+    fn step(&mut self, rng: &mut Rng, dt: f64) -> [f64; 2] {
+        if self.std > 0.0 {
+            let k = (-dt / self.tau).exp();
+            let s = self.std * (1.0 - k * k).sqrt();
+            self.a = [
+                k * self.a[0] + s * rng.normal(),
+                k * self.a[1] + s * rng.normal(),
+            ];
+        }
+        self.a
+    }
+}
+
+struct Stats {
+    solve_ms: Vec<f64>,
+    iterations: usize,
+    failures: usize,
+    misses: usize,
+    dev_sum: f64,
+    dev_max: f64,
+    dev_n: usize,
+}
+
+/// Runs `world` under `cfg` until the goal is reached or `duration_s` runs out.
+pub fn run(
+    world: &World,
+    cfg: &Config,
+    clock: &dyn Clock,
+    observer: &mut dyn FnMut(&CycleEvent),
+) -> SimResult {
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let x0 = hover_state(
+        [
+            world.start.position_m[0],
+            world.start.position_m[1],
+            -world.start.altitude_m,
+        ],
+        world.start.yaw_rad,
+    );
+    let mut plant = Plant::new(&prm, &cfg.sim, x0);
+    let mut follower = Follower::new(&prm, &cfg.sim);
+    let mut planner_cfg = cfg.clone();
+    if !cfg.sim.wall_clock_budget {
+        planner_cfg.mpc.time_budget_ms = f64::INFINITY;
+    }
+    let mut planner = Planner::new(&planner_cfg);
+    let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
+    let mut extractor = SegmentExtractor::new(&cfg.perception, &cfg.lidar);
+    let mut rng = Rng::new(cfg.sim.seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut gust = Gust {
+        a: [0.0; 2],
+        std: cfg.sim.gust_std_mps2,
+        tau: cfg.sim.gust_time_constant_s,
+    };
+    let dt = 1.0 / cfg.sim.plant_rate_hz;
+    let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
+    let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
+    let wps = &world.reference.waypoints_m;
+    let goal = world.goal.position_m;
+    let steps = (world.duration_s / dt).ceil() as usize;
+    let mut st = Stats {
+        solve_ms: Vec::new(),
+        iterations: 0,
+        failures: 0,
+        misses: 0,
+        dev_sum: 0.0,
+        dev_max: 0.0,
+        dev_n: 0,
+    };
+    let mut trace = Trace::default();
+    let (mut plan, mut sp) = (
+        None,
+        Setpoint {
+            p_ned_m: [x0[0], x0[1], x0[2]],
+            yaw_rad: x0[ix::YAW],
+            ..Default::default()
+        },
+    );
+    let (mut u_cmd, mut next_fol) = ([prm.hover_thrust_n(); 4], 0.0);
+    let (mut min_clear, mut max_alpha, mut reached) = (f64::INFINITY, 0.0f64, None);
+    for step in 0..=steps {
+        let t = step as f64 * dt;
+        let x = plant.x;
+        min_clear = min_clear.min(footprint_clearance_m(world, &prm, &x));
+        max_alpha = max_alpha.max(x[ix::ALPHA]);
+        if (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m {
+            reached = Some(t);
+            break;
+        }
+        if step % plan_every == 0 {
+            let pose = ScanPose {
+                p_ned_m: [x[0], x[1], x[2]],
+                euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+            };
+            let scan = lidar.scan(world, pose.p_ned_m, pose.euler_rad, t);
+            let segs = extractor.extract(&scan, &pose).to_vec();
+            let out = planner.step(&PlannerInput {
+                state: x,
+                segments: &segs,
+                reference: wps,
+                time_s: t,
+                clock,
+            });
+            record_cycle(&mut st, &out, [x[0], x[1]], wps);
+            if let Ok(o) = &out {
+                plan = Some(o.plan.clone());
+            }
+            if let Some(p) = &plan {
+                sp = setpoint::sample(p, t);
+            }
+            observer(&CycleEvent {
+                t_s: t,
+                state: &x,
+                scan: &scan,
+                segments: &segs,
+                output: &out,
+                setpoint: &sp,
+            });
+        }
+        if let Some(p) = &plan {
+            sp = setpoint::sample(p, t);
+        }
+        if t + 1e-12 >= next_fol {
+            u_cmd = follower.update(&x, &sp, fol_dt);
+            next_fol += fol_dt;
+        }
+        if step % (cfg.sim.plant_rate_hz / 20.0).round().max(1.0) as usize == 0 {
+            trace.path_ne_m.push([x[0], x[1]]);
+        }
+        if step % (cfg.sim.plant_rate_hz / 4.0).round().max(1.0) as usize == 0 {
+            trace.footprints.push((
+                Footprint::at(&prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA]),
+                x[ix::ALPHA],
+            ));
+        }
+        let g = gust.step(&mut rng, dt);
+        plant.step(u_cmd, sp.joint_rad, g, dt);
+    }
+    let x = plant.x;
+    trace.path_ne_m.push([x[0], x[1]]);
+    let metrics = summarize(world, cfg, &st, reached, min_clear, max_alpha);
+    SimResult { metrics, trace }
+}
+
+fn record_cycle(
+    st: &mut Stats,
+    out: &Result<PlannerOutput, crate::mpc::PlannerError>,
+    p: [f64; 2],
+    wps: &[[f64; 3]],
+) {
+    match out {
+        Ok(o) => {
+            st.solve_ms.push(o.timings.total_ms);
+            st.iterations += o.iterations;
+            if !o.status.is_success() {
+                st.failures += 1;
+            }
+            if o.timings.total_ms > 1000.0 / PLANNER_RATE_HZ {
+                st.misses += 1;
+            }
+        }
+        Err(_) => st.failures += 1,
+    }
+    let d = metrics::distance_to_polyline_m(p, wps);
+    st.dev_sum += d;
+    st.dev_max = st.dev_max.max(d);
+    st.dev_n += 1;
+}
+
+fn summarize(
+    world: &World,
+    cfg: &Config,
+    st: &Stats,
+    reached: Option<f64>,
+    min_clear: f64,
+    max_alpha: f64,
+) -> Metrics {
+    let collided = min_clear <= 0.0;
+    let cycles = st.solve_ms.len();
+    let mut m = Metrics {
+        scenario: world.name.clone(),
+        crf: cfg.cost.crf,
+        seed: cfg.sim.seed,
+        reached_goal: reached.is_some(),
+        collided,
+        success: reached.is_some() && !collided,
+        time_to_goal_s: reached,
+        min_clearance_m: min_clear,
+        mean_deviation_m: if st.dev_n > 0 {
+            st.dev_sum / st.dev_n as f64
+        } else {
+            0.0
+        },
+        max_deviation_m: st.dev_max,
+        max_joint_angle_rad: max_alpha,
+        planner: PlannerStats {
+            cycles,
+            solve_ms_p50: metrics::percentile(&st.solve_ms, 50.0),
+            solve_ms_p99: metrics::percentile(&st.solve_ms, 99.0),
+            solve_ms_max: metrics::percentile(&st.solve_ms, 100.0),
+            sqp_iterations_mean: if cycles > 0 {
+                st.iterations as f64 / cycles as f64
+            } else {
+                0.0
+            },
+            failures: st.failures,
+            deadline_misses: st.misses,
+        },
+        expect_met: false,
+        expect_failures: Vec::new(),
+    };
+    m.expect_failures = check_expect(&world.expect, &m);
+    m.expect_met = m.expect_failures.is_empty();
+    m
+}
