@@ -168,3 +168,21 @@ fn check_accuracy_capped(
     let mut ex = morphoplan::perception::SegmentExtractor::new(cfg, &Default::default());
     ex.extract(&scan, p).to_vec()
 }
+
+#[test]
+fn a_tilted_vehicle_still_places_the_walls_right() {
+    // Roll 0.15, pitch −0.2: beams hit the walls at other heights, and only the full
+    // attitude in body → world puts the hits back on the walls' outlines.
+    let l = [
+        boxed([2.05, 0.5], [0.1, 3.0], 0.0),
+        boxed([0.5, 2.05], [3.1, 0.1], 0.0),
+    ]
+    .concat();
+    let w = world(&l);
+    let p = morphoplan::perception::ScanPose {
+        p_ned_m: [0.0, 0.0, -1.2],
+        euler_rad: [0.15, -0.2, 0.4],
+    };
+    let segs = both(&w, &p);
+    assert_eq!(segs.len(), 2, "{segs:?}");
+}
