@@ -8,9 +8,17 @@
 pub struct Dbscan {
     /// (cell north, cell east, point index), sorted.
     grid: Vec<(i64, i64, u32)>,
-    core: Vec<bool>,
+    /// Each point's ε-neighbours (itself included), flattened; point i's are
+    /// `neighbours[start[i]..start[i + 1]]`.
+    neighbours: Vec<u32>,
+    start: Vec<usize>,
     stack: Vec<u32>,
 }
+
+/// A grid cell (north, east) in units of ε.
+type Cell = (i64, i64);
+/// Index ranges into the sorted grid for the three cell rows around a cell.
+type RowRanges = [(usize, usize); 3];
 
 /// Cluster of each point: `Some(id)` with ids 0, 1, … in order of discovery, `None` = noise.
 pub type Labels = Vec<Option<usize>>;
@@ -30,17 +38,27 @@ impl Dbscan {
         labels.clear();
         labels.resize(points.len(), None);
         self.build_grid(points, eps_m);
-        let eps2 = eps_m * eps_m;
-        self.core.clear();
-        for i in 0..points.len() {
-            let mut count = 0usize;
-            self.for_each_neighbour(points, i, eps_m, eps2, |_| count += 1);
-            self.core.push(count >= min_points);
-        }
+        self.find_neighbours(points, eps_m);
+        let is_core = |i: usize, s: &Self| s.start[i + 1] - s.start[i] >= min_points;
         let mut clusters = 0;
         for i in 0..points.len() {
-            if self.core[i] && labels[i].is_none() {
-                self.expand(points, i, clusters, eps_m, labels);
+            if is_core(i, self) && labels[i].is_none() {
+                // Grow the cluster from core point i with an explicit stack (no recursion).
+                let mut stack = std::mem::take(&mut self.stack);
+                stack.clear();
+                labels[i] = Some(clusters);
+                stack.push(i as u32);
+                while let Some(j) = stack.pop() {
+                    for &k in &self.neighbours[self.start[j as usize]..self.start[j as usize + 1]] {
+                        if labels[k as usize].is_none() {
+                            labels[k as usize] = Some(clusters);
+                            if is_core(k as usize, self) {
+                                stack.push(k);
+                            }
+                        }
+                    }
+                }
+                self.stack = stack;
                 clusters += 1;
             }
         }
@@ -59,62 +77,56 @@ impl Dbscan {
         self.grid.sort_unstable();
     }
 
-    /// Breadth of one cluster from core point `seed`, with an explicit stack (no recursion).
-    fn expand(
-        &mut self,
-        points: &[[f64; 2]],
-        seed: usize,
-        id: usize,
-        eps_m: f64,
-        labels: &mut Labels,
-    ) {
+    /// Every point's ε-neighbourhood from the 3×3 cells around it. Scan order keeps
+    /// consecutive points in the same cell, so the cells' grid ranges are looked up once
+    /// per cell change rather than once per point.
+    fn find_neighbours(&mut self, points: &[[f64; 2]], eps_m: f64) {
         let eps2 = eps_m * eps_m;
-        let mut stack = std::mem::take(&mut self.stack);
-        stack.clear();
-        labels[seed] = Some(id);
-        stack.push(seed as u32);
-        while let Some(j) = stack.pop() {
-            self.for_each_neighbour(points, j as usize, eps_m, eps2, |k| {
-                if labels[k].is_none() {
-                    labels[k] = Some(id);
-                    if self.core[k] {
-                        stack.push(k as u32);
+        self.neighbours.clear();
+        self.start.clear();
+        self.start.push(0);
+        let mut cached: Option<(Cell, RowRanges)> = None;
+        for p in points {
+            let c = (cell(p[0], eps_m), cell(p[1], eps_m));
+            let rows = match cached {
+                Some((cc, rows)) if cc == c => rows,
+                _ => {
+                    let rows = self.row_ranges(c);
+                    cached = Some((c, rows));
+                    rows
+                }
+            };
+            for (lo, hi) in rows {
+                for &(_, _, k) in &self.grid[lo..hi] {
+                    let q = points[k as usize];
+                    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+                    if dx * dx + dy * dy <= eps2 {
+                        self.neighbours.push(k);
                     }
                 }
-            });
+            }
+            self.start.push(self.neighbours.len());
         }
-        self.stack = stack;
     }
 
-    /// Calls `f(k)` for every point k within ε of point i (i itself included).
-    fn for_each_neighbour(
-        &self,
-        points: &[[f64; 2]],
-        i: usize,
-        eps_m: f64,
-        eps2: f64,
-        mut f: impl FnMut(usize),
-    ) {
-        let p = points[i];
-        let (cx, cy) = (cell(p[0], eps_m), cell(p[1], eps_m));
-        for x in [cx.saturating_sub(1), cx, cx.saturating_add(1)] {
-            let lo = self
-                .grid
-                .partition_point(|g| (g.0, g.1) < (x, cy.saturating_sub(1)));
-            let hi = self
-                .grid
-                .partition_point(|g| (g.0, g.1) <= (x, cy.saturating_add(1)));
-            for &(_, _, k) in &self.grid[lo..hi] {
-                let q = points[k as usize];
-                let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-                if dx * dx + dy * dy <= eps2 {
-                    f(k as usize);
-                }
-            }
-            if x == i64::MAX {
-                break; // saturated: the next x would repeat this row
+    /// Grid index ranges of the three cell rows (north − 1, north, north + 1), each
+    /// spanning east − 1 ..= east + 1, around cell `c`; saturated rows collapse to empty.
+    fn row_ranges(&self, c: Cell) -> RowRanges {
+        let (cx, cy) = c;
+        let mut out = [(0, 0); 3];
+        let xs = [cx.checked_sub(1), Some(cx), cx.checked_add(1)];
+        for (slot, x) in out.iter_mut().zip(xs) {
+            if let Some(x) = x {
+                let lo = self
+                    .grid
+                    .partition_point(|g| (g.0, g.1) < (x, cy.saturating_sub(1)));
+                let hi = self
+                    .grid
+                    .partition_point(|g| (g.0, g.1) <= (x, cy.saturating_add(1)));
+                *slot = (lo, hi.max(lo));
             }
         }
+        out
     }
 }
 

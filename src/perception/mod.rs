@@ -10,6 +10,7 @@ pub mod extractor;
 pub mod filter;
 pub mod fit;
 pub mod frames;
+pub mod moments;
 pub mod scan_csv;
 pub mod segments;
 mod types;

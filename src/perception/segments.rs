@@ -12,7 +12,8 @@
 //!   chord — is found exactly. A curve ends up as pieces that each turn less than the
 //!   threshold, as the paper intends.
 
-use super::fit::{directed_angle, line_angle, Line};
+use super::fit::{directed_angle, line_angle};
+use super::moments::Moments;
 use super::types::Segment;
 use std::f64::consts::FRAC_PI_2;
 
@@ -33,6 +34,10 @@ pub struct SplitParams {
     pub merge_distance_m: f64,
 }
 
+/// Fewer points than this give no segment: two points always look like a line, and a pair
+/// of grazing returns on either side of a gap narrower than 2ε would bridge it.
+const MIN_PIECE_POINTS: usize = 3;
+
 /// An inclusive index range into the cluster's ordered sequence, with its fitted segment.
 #[derive(Debug, Clone, Copy)]
 struct Piece {
@@ -48,16 +53,25 @@ struct Piece {
 pub struct Splitter {
     stack: Vec<(usize, usize)>,
     pieces: Vec<Piece>,
+    moments: Moments,
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// One cluster's ordered points with their moments: the fits all the steps share.
+struct Run<'a> {
+    pts: &'a [[f64; 2]],
+    seq: &'a [u32],
+    m: &'a Moments,
+    prm: &'a SplitParams,
+}
+
 impl Splitter {
     /// Appends to `out` the segments of one cluster, whose points `seq` (indices into `pts`,
-    /// world north/east m) are in scan order. Each piece of at least two points is fitted by
-    /// TLS; its segment runs between the projections of its first and last points.
+    /// world north/east m) are in scan order. Each piece of at least three points is fitted
+    /// by TLS; its segment runs between the projections of its first and last points.
     pub fn cluster_segments(
         &mut self,
         pts: &[[f64; 2]],
@@ -67,63 +81,53 @@ impl Splitter {
         out: &mut Vec<Segment>,
     ) {
         self.pieces.clear();
+        let mut moments = std::mem::take(&mut self.moments);
+        moments.build(pts, seq);
+        let run = Run {
+            pts,
+            seq,
+            m: &moments,
+            prm,
+        };
         let mut run_lo = 0;
         for j in 1..=seq.len() {
-            let end =
-                j == seq.len() || dist(pts[seq[j - 1] as usize], pts[seq[j] as usize]) > prm.jump_m;
-            if end {
-                self.split_run(pts, seq, run_lo, j - 1, prm);
+            if j == seq.len() || dist(run.p(j - 1), run.p(j)) > prm.jump_m {
+                self.split_run(&run, run_lo, j - 1);
                 run_lo = j;
             }
         }
-        self.merge_into(pts, seq, cluster, prm, out);
+        self.merge_into(&run, cluster, out);
+        self.moments = moments;
     }
 
     /// Direction breaks within one jump-free run [lo, hi], depth first so pieces stay in order.
-    fn split_run(
-        &mut self,
-        pts: &[[f64; 2]],
-        seq: &[u32],
-        lo: usize,
-        hi: usize,
-        prm: &SplitParams,
-    ) {
+    fn split_run(&mut self, run: &Run, lo: usize, hi: usize) {
         self.stack.clear();
         self.stack.push((lo, hi));
         while let Some((a, b)) = self.stack.pop() {
-            match break_at(pts, seq, a, b, prm) {
+            match run.break_at(a, b) {
                 Some(k) => {
                     self.stack.push((k, b));
                     self.stack.push((a, k));
                 }
-                None => {
-                    if let Some(p) = trimmed_piece(pts, seq, a, b, prm) {
-                        self.pieces.push(p);
-                    }
-                }
+                None => self.pieces.extend(run.trimmed_piece(a, b)),
             }
         }
     }
 
-    /// Step 6: merge adjacent nearly parallel, close pieces (refitting their union), emit.
-    fn merge_into(
-        &self,
-        pts: &[[f64; 2]],
-        seq: &[u32],
-        cluster: usize,
-        prm: &SplitParams,
-        out: &mut Vec<Segment>,
-    ) {
+    /// Step 6: merge adjacent nearly parallel, close pieces (refitting their union) as long
+    /// as the union does not itself meet the break rule, which would undo a bend; emit.
+    fn merge_into(&self, run: &Run, cluster: usize, out: &mut Vec<Segment>) {
         let mut iter = self.pieces.iter().copied();
         let Some(mut cur) = iter.next() else { return };
         for next in iter {
-            let parallel = line_angle(cur.dir, next.dir) < prm.merge_angle_rad;
-            let close = dist(cur.end_m, next.start_m) < prm.merge_distance_m;
-            match (parallel && close)
-                .then(|| piece(pts, seq, cur.lo, next.hi))
-                .flatten()
-            {
-                Some(merged) => cur = merged,
+            let parallel = line_angle(cur.dir, next.dir) < run.prm.merge_angle_rad;
+            let close = dist(cur.end_m, next.start_m) < run.prm.merge_distance_m;
+            let merged = (parallel && close && run.break_at(cur.lo, next.hi).is_none())
+                .then(|| run.trimmed_piece(cur.lo, next.hi))
+                .flatten();
+            match merged {
+                Some(m) => cur = m,
                 None => {
                     out.push(segment(&cur, cluster));
                     cur = next;
@@ -142,89 +146,100 @@ fn segment(p: &Piece, cluster: usize) -> Segment {
     }
 }
 
-/// Fewer points than this give no segment: two points always look like a line, and a pair
-/// of grazing returns on either side of a gap narrower than 2ε would bridge it.
-const MIN_PIECE_POINTS: usize = 3;
+impl Run<'_> {
+    fn p(&self, k: usize) -> [f64; 2] {
+        self.pts[self.seq[k] as usize]
+    }
 
-/// Drops end points that lie off the line of the rest — an isolated return at a grazing
-/// face, or the first points past a corner too close to the end for a break (at most
-/// `window_points` per end) — then fits the remainder if it keeps enough points.
-/// Off means farther than max(`deviation_m`, 3 × the RMS residual of the rest).
-fn trimmed_piece(
-    pts: &[[f64; 2]],
-    seq: &[u32],
-    mut lo: usize,
-    mut hi: usize,
-    prm: &SplitParams,
-) -> Option<Piece> {
-    let w = prm.window_points.max(1);
-    let off_line = |p: u32, lo: usize, hi: usize| {
-        let Some(line) = Line::fit(pts, &seq[lo..=hi]) else {
-            return false;
+    /// TLS fit of seq[lo..=hi] (step 5) and its segment between the end projections.
+    fn piece(&self, lo: usize, hi: usize) -> Option<Piece> {
+        let (line, _) = self.m.fit(lo, hi)?;
+        Some(Piece {
+            lo,
+            hi,
+            start_m: line.project(self.p(lo)),
+            end_m: line.project(self.p(hi)),
+            dir: line.dir,
+        })
+    }
+
+    /// Drops end points that lie off the line — an isolated return at a grazing face, or
+    /// the first points past a corner too close to the end for a break. The line is fitted
+    /// to the core (the piece without `window_points` at each end), so end outliers cannot
+    /// bend it; from the core outwards, points are kept while within max(`deviation_m`,
+    /// 3 × the core's RMS residual) of it. Then fits what is left if it keeps enough points.
+    fn trimmed_piece(&self, lo: usize, hi: usize) -> Option<Piece> {
+        let w = self.prm.window_points.max(1);
+        if hi + 1 < lo + MIN_PIECE_POINTS {
+            return None;
+        }
+        if hi + 1 < lo + 2 * w + MIN_PIECE_POINTS {
+            return self.piece(lo, hi); // too short to tell a core from its ends
+        }
+        let (core_lo, core_hi) = (lo + w, hi - w);
+        let (line, rss) = self.m.fit(core_lo, core_hi)?;
+        let rms = (rss / (core_hi + 1 - core_lo) as f64).sqrt();
+        let tol = self.prm.deviation_m.max(3.0 * rms);
+        let on = |k: usize| line.distance_m(self.p(k)) <= tol;
+        let mut new_lo = core_lo;
+        while new_lo > lo && on(new_lo - 1) {
+            new_lo -= 1;
+        }
+        let mut new_hi = core_hi;
+        while new_hi < hi && on(new_hi + 1) {
+            new_hi += 1;
+        }
+        self.piece(new_lo, new_hi)
+    }
+
+    /// The side direction of seq[lo..=hi], oriented from its first to its last point.
+    fn side_dir(&self, lo: usize, hi: usize) -> Option<[f64; 2]> {
+        let (line, _) = self.m.fit(lo, hi)?;
+        Some(line.oriented(self.p(lo), self.p(hi)))
+    }
+
+    /// The split point of seq[a..=b] — its point farthest from the chord — if the two
+    /// sides turn by more than the break angle or bend more than `deviation_m` from straight.
+    /// In a long run (at least 4 `window_points` + 1 points) the split point must lie at
+    /// least `window_points` from either end, so each side's direction averages the noise;
+    /// a bend among the last few points is an end effect, left to trimming. A short run (a
+    /// small or far obstacle, at least five points) may split at any interior point, so a
+    /// pillar's two faces do not become one diagonal; a side too short for a segment is
+    /// dropped later.
+    fn break_at(&self, a: usize, b: usize) -> Option<usize> {
+        let full = self.prm.window_points.max(1);
+        // Runs shorter than two full windows count their windows as two points.
+        let w = if b >= a + 2 * full { full } else { 2 };
+        if b < a + 2 * w {
+            return None;
+        }
+        let (pa, pb) = (self.p(a), self.p(b));
+        let chord = [pb[0] - pa[0], pb[1] - pa[1]];
+        let len = chord[0].hypot(chord[1]);
+        // Distance from the chord (from pa when the chord is degenerate).
+        let off = |k: usize| {
+            let p = self.p(k);
+            let d = [p[0] - pa[0], p[1] - pa[1]];
+            if len > 1e-12 {
+                (d[0] * chord[1] - d[1] * chord[0]).abs() / len
+            } else {
+                d[0].hypot(d[1])
+            }
         };
-        let rms = line.rms_residual_m(pts, &seq[lo..=hi]);
-        line.distance_m(pts[p as usize]) > prm.deviation_m.max(3.0 * rms)
-    };
-    for _ in 0..w {
-        if hi < lo + MIN_PIECE_POINTS || !off_line(seq[lo], lo + 1, hi) {
-            break;
-        }
-        lo += 1;
-    }
-    for _ in 0..w {
-        if hi < lo + MIN_PIECE_POINTS || !off_line(seq[hi], lo, hi - 1) {
-            break;
-        }
-        hi -= 1;
-    }
-    (hi + 1 >= lo + MIN_PIECE_POINTS)
-        .then(|| piece(pts, seq, lo, hi))
-        .flatten()
-}
-
-/// TLS fit of seq[lo..=hi] (step 5).
-fn piece(pts: &[[f64; 2]], seq: &[u32], lo: usize, hi: usize) -> Option<Piece> {
-    let line = Line::fit(pts, &seq[lo..=hi])?;
-    let (first, last) = (pts[seq[lo] as usize], pts[seq[hi] as usize]);
-    Some(Piece {
-        lo,
-        hi,
-        start_m: line.project(first),
-        end_m: line.project(last),
-        dir: line.dir,
-    })
-}
-
-/// The split point of seq[a..=b], if its two sides turn by more than the break angle.
-fn break_at(pts: &[[f64; 2]], seq: &[u32], a: usize, b: usize, prm: &SplitParams) -> Option<usize> {
-    let w = prm.window_points.max(1);
-    if b < a + 2 * w {
-        return None;
-    }
-    let (pa, pb) = (pts[seq[a] as usize], pts[seq[b] as usize]);
-    let chord = [pb[0] - pa[0], pb[1] - pa[1]];
-    let len = chord[0].hypot(chord[1]);
-    // Distance from the chord (from pa when the chord is degenerate).
-    let off = |p: [f64; 2]| {
-        let d = [p[0] - pa[0], p[1] - pa[1]];
-        if len > 1e-12 {
-            (d[0] * chord[1] - d[1] * chord[0]).abs() / len
+        let far = (a + 1..b).max_by(|&i, &j| off(i).total_cmp(&off(j)))?;
+        let long = b >= a + 4 * w;
+        let k = if !long || (a + w..=b - w).contains(&far) {
+            far
         } else {
-            d[0].hypot(d[1])
-        }
-    };
-    let k = (a + w..=b - w)
-        .max_by(|&i, &j| off(pts[seq[i] as usize]).total_cmp(&off(pts[seq[j] as usize])))?;
-    let side_dir = |lo: usize, hi: usize| {
-        Line::fit(pts, &seq[lo..=hi])
-            .map(|l| l.oriented(pts[seq[lo] as usize], pts[seq[hi] as usize]))
-    };
-    let (d1, d2) = (side_dir(a, k)?, side_dir(k, b)?);
-    let turn = directed_angle(d1, d2);
-    // An arc of radius R turning by 2·turn has chord ≈ 2R·turn and sagitta ≈ R·turn²/2,
-    // i.e. chord · turn / 4: the bend's deviation from straight.
-    let deviation = 0.25 * len * turn.min(FRAC_PI_2).sin();
-    (turn > prm.break_angle_rad || deviation > prm.deviation_m).then_some(k)
+            return None;
+        };
+        let (d1, d2) = (self.side_dir(a, k)?, self.side_dir(k, b)?);
+        let turn = directed_angle(d1, d2);
+        // An arc of radius R turning by 2·turn has chord ≈ 2R·turn and sagitta ≈ R·turn²/2,
+        // i.e. chord · turn / 4: the bend's deviation from straight.
+        let deviation = 0.25 * len * turn.min(FRAC_PI_2).sin();
+        (turn > self.prm.break_angle_rad || deviation > self.prm.deviation_m).then_some(k)
+    }
 }
 
 #[cfg(test)]
