@@ -26,6 +26,8 @@ pub struct SegmentExtractor {
     order: Vec<u32>,
     /// Start of each cluster's group in `order` (one extra entry at the end).
     group_start: Vec<usize>,
+    /// Write cursor per cluster while grouping.
+    group_fill: Vec<usize>,
     splitter: Splitter,
     segments: Vec<Segment>,
     ranked: Vec<(f64, Segment)>,
@@ -55,6 +57,7 @@ impl SegmentExtractor {
             dbscan: Dbscan::default(),
             order: Vec::new(),
             group_start: Vec::new(),
+            group_fill: Vec::new(),
             splitter: Splitter::default(),
             segments: Vec::new(),
             ranked: Vec::new(),
@@ -106,11 +109,12 @@ impl SegmentExtractor {
         }
         self.order.clear();
         self.order.resize(self.group_start[clusters], 0);
-        let mut fill = self.group_start.clone();
+        self.group_fill.clear();
+        self.group_fill.extend_from_slice(&self.group_start);
         for (i, l) in self.labels.iter().enumerate() {
             if let Some(c) = *l {
-                self.order[fill[c]] = i as u32;
-                fill[c] += 1;
+                self.order[self.group_fill[c]] = i as u32;
+                self.group_fill[c] += 1;
             }
         }
     }

@@ -38,7 +38,7 @@ impl RangeGate {
 }
 
 /// Fills `out` with the scan's valid returns in the world frame, sorted by wrapped bearing
-/// (ties by original index), so the result does not depend on where the revolution
+/// (ties by range), so the result does not depend on where the revolution
 /// started. A return is dropped when its bearing is not finite, its range fails the gate,
 /// its quality is 0 (the RPLIDAR's "no measurement"), or its world point is not finite.
 /// Mismatched array lengths use the common prefix.
@@ -66,8 +66,13 @@ pub fn valid_points(
             });
         }
     }
-    // Stable sort keeps the original order among equal bearings.
-    out.sort_by(|a, b| a.bearing_rad.total_cmp(&b.bearing_rad));
+    // Unstable (allocation-free) sort; ties broken by range so the order stays
+    // independent of where the revolution started.
+    out.sort_unstable_by(|a, b| {
+        a.bearing_rad
+            .total_cmp(&b.bearing_rad)
+            .then(a.range_m.total_cmp(&b.range_m))
+    });
 }
 
 #[cfg(test)]
