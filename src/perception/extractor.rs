@@ -157,3 +157,50 @@ fn start_after_widest_gap(group: &mut [u32], points: &[ScanPoint]) {
     }
     group.rotate_left(widest.1);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// A straight wall at north 1 seen from the origin, bearings in [−0.6, 0.6] rad written
+    /// in [0, 2π), so the cluster straddles bearing 0.
+    fn wall_scan() -> Scan {
+        let angles: Vec<f64> = (0..97)
+            .map(|k| (-0.6 + 0.0125 * k as f64).rem_euclid(TAU))
+            .collect();
+        let ranges = angles.iter().map(|a| 1.0 / a.cos()).collect();
+        Scan {
+            stamp_s: 0.0,
+            angles_rad: angles,
+            ranges_m: ranges,
+            quality: None,
+        }
+    }
+
+    #[test]
+    fn a_cluster_straddling_bearing_zero_is_one_segment() {
+        let mut ex = SegmentExtractor::new(&PerceptionConfig::default(), &LidarConfig::default());
+        let segs = ex.extract(&wall_scan(), &ScanPose::default());
+        assert_eq!(segs.len(), 1, "{segs:?}");
+        // Ends at east ±tan 0.6 = ±0.684 m.
+        let (a, b) = (segs[0].start_m, segs[0].end_m);
+        assert!((a[0] - 1.0).abs() < 1e-9 && (b[0] - 1.0).abs() < 1e-9);
+        assert!((a[1].abs() - 0.6f64.tan()).abs() < 1e-9 && (a[1] + b[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cap_keeps_a_segment_placed_by_the_pose() {
+        let mut ex = SegmentExtractor::new(
+            &PerceptionConfig {
+                max_segments: 1,
+                ..PerceptionConfig::default()
+            },
+            &LidarConfig::default(),
+        );
+        // The same wall seen from 0.5 m south is 1.5 m away; still one segment, kept.
+        let segs = ex.extract(&wall_scan(), &ScanPose::planar(-0.5, 0.0, 0.0));
+        assert_eq!(segs.len(), 1);
+        assert!((segs[0].start_m[0] - 0.5).abs() < 1e-9);
+    }
+}

@@ -13,7 +13,7 @@ pub struct ScanPose {
 }
 
 impl ScanPose {
-    /// A level pose at `altitude 0` with position (north, east) m and yaw rad.
+    /// A level pose on the ground plane (NED z = 0) at (north, east) m with yaw ψ, rad.
     pub fn planar(north_m: f64, east_m: f64, yaw_rad: f64) -> Self {
         Self {
             p_ned_m: [north_m, east_m, 0.0],

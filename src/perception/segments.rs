@@ -3,14 +3,18 @@
 //! Break points (step 4), made robust to range noise:
 //! - a *range jump*: consecutive points farther apart than `jump_m` (2ε by default);
 //! - a *direction change*: a run is split at its point farthest from the chord joining its
-//!   ends when the TLS directions of the two sides (each of at least `window_points` + 1
-//!   points, sharing the split point) differ by more than `break_angle_rad`; the sides are
-//!   split again the same way. A run is also split there when its bend deviates from a
-//!   straight line by more than `deviation_m`, estimated as (chord / 4) · sin(turn), so
-//!   large-radius curves stay within about that distance of their segments. Directions fitted over whole sides average the noise out, so
-//!   1 cm noise does not shred a flat wall, while a corner — the farthest point from the
-//!   chord — is found exactly. A curve ends up as pieces that each turn less than the
-//!   threshold, as the paper intends.
+//!   ends when the TLS directions of the two sides (sharing the split point) differ by more
+//!   than `break_angle_rad`, or when the bend deviates from straight by more than
+//!   `deviation_m`, estimated as (chord / 4) · sin(turn) (exact to first order for an arc),
+//!   so large-radius curves stay close to their segments. The sides are split again the
+//!   same way. Directions fitted over whole sides average the noise out, so 1 cm noise does
+//!   not shred a flat wall, while a corner — the farthest point from the chord — is found
+//!   exactly. See `Run::break_at` for the rules near the ends of a run.
+//!
+//! Each final piece loses end points that lie off the line of its core (grazing returns,
+//! points past a corner; see `Run::trimmed_piece`), is fitted by total least squares
+//! (step 5, O(1) per fit from prefix moments), and pieces of fewer than three points are
+//! dropped. Adjacent nearly parallel, close pieces are merged (step 6).
 
 use super::fit::{directed_angle, line_angle};
 use super::moments::Moments;
