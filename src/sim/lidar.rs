@@ -179,4 +179,27 @@ mod tests {
         // Binomial(502, 0.5): mean 251, sd 11.
         assert!((200..300).contains(&dropped), "{dropped}");
     }
+
+    #[test]
+    fn mount_yaw_and_flip_give_body_bearings() {
+        // GIVEN the sensor's zero 90° clockwise from the nose, mounted upside down
+        // THEN beam k has body bearing π/2 − k·2π/n, and the beam at body bearing 0
+        // (k = n/4) still reads the wall 2 m ahead.
+        let lidar = LidarConfig {
+            beams_per_turn: 400,
+            mount_yaw_deg: 90.0,
+            flip: true,
+            mount_offset_m: [0.0; 3],
+            ..LidarConfig::default()
+        };
+        let s =
+            LidarSim::new(&lidar, &quiet()).scan(&wall_world(), [0.0, 0.0, -1.0], [0.0; 3], 0.0);
+        assert!((s.angles_rad[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!(
+            (s.angles_rad[1] - (std::f64::consts::FRAC_PI_2 - std::f64::consts::TAU / 400.0)).abs()
+                < 1e-12
+        );
+        assert!(s.angles_rad[100].abs() < 1e-12);
+        assert!((s.ranges_m[100] - 2.0).abs() < 1e-12);
+    }
 }
