@@ -173,4 +173,35 @@ mod tests {
         assert_eq!(Dbscan::default().run(&pts, 0.2, 5, &mut labels), 0);
         assert!(labels.iter().all(Option::is_none));
     }
+
+    proptest::proptest! {
+        #[test]
+        fn agrees_with_brute_force_dbscan(
+            pts in proptest::collection::vec(proptest::array::uniform2(-1.0..1.0f64), 0..120),
+            eps in 0.05..0.4f64, min_points in 1usize..6,
+        ) {
+            let mut labels = Vec::new();
+            Dbscan::default().run(&pts, eps, min_points, &mut labels);
+            let near = |i: usize, j: usize| {
+                let (dx, dy) = (pts[i][0] - pts[j][0], pts[i][1] - pts[j][1]);
+                dx * dx + dy * dy <= eps * eps
+            };
+            let n = pts.len();
+            let core: Vec<bool> = (0..n).map(|i| (0..n).filter(|&j| near(i, j)).count() >= min_points).collect();
+            for i in 0..n {
+                for j in 0..n {
+                    // Core points within ε share a cluster.
+                    if core[i] && core[j] && near(i, j) {
+                        proptest::prop_assert_eq!(labels[i], labels[j]);
+                    }
+                }
+                // Clustered iff core or within ε of a core point, whose cluster it takes.
+                let core_nbrs: Vec<usize> = (0..n).filter(|&j| core[j] && near(i, j)).collect();
+                proptest::prop_assert_eq!(labels[i].is_some(), !core_nbrs.is_empty());
+                if let Some(l) = labels[i] {
+                    proptest::prop_assert!(core_nbrs.iter().any(|&j| labels[j] == Some(l)));
+                }
+            }
+        }
+    }
 }
