@@ -8,10 +8,9 @@
 pub struct Dbscan {
     /// (cell north, cell east, point index), sorted.
     grid: Vec<(i64, i64, u32)>,
-    /// Each point's ε-neighbours (itself included), flattened; point i's are
-    /// `neighbours[start[i]..start[i + 1]]`.
-    neighbours: Vec<u32>,
-    start: Vec<usize>,
+    /// Grid ranges of the 3×3 cells around each point's cell.
+    rows: Vec<RowRanges>,
+    core: Vec<bool>,
     stack: Vec<u32>,
 }
 
@@ -38,30 +37,36 @@ impl Dbscan {
         labels.clear();
         labels.resize(points.len(), None);
         self.build_grid(points, eps_m);
-        self.find_neighbours(points, eps_m);
-        let is_core = |i: usize, s: &Self| s.start[i + 1] - s.start[i] >= min_points;
+        self.find_rows_and_cores(points, eps_m, min_points);
+        let eps2 = eps_m * eps_m;
+        let mut stack = std::mem::take(&mut self.stack);
         let mut clusters = 0;
         for i in 0..points.len() {
-            if is_core(i, self) && labels[i].is_none() {
-                // Grow the cluster from core point i with an explicit stack (no recursion).
-                let mut stack = std::mem::take(&mut self.stack);
-                stack.clear();
-                labels[i] = Some(clusters);
-                stack.push(i as u32);
-                while let Some(j) = stack.pop() {
-                    for &k in &self.neighbours[self.start[j as usize]..self.start[j as usize + 1]] {
-                        if labels[k as usize].is_none() {
-                            labels[k as usize] = Some(clusters);
-                            if is_core(k as usize, self) {
-                                stack.push(k);
+            if !self.core[i] || labels[i].is_some() {
+                continue;
+            }
+            // Grow the cluster from core point i with an explicit stack (no recursion).
+            stack.clear();
+            labels[i] = Some(clusters);
+            stack.push(i as u32);
+            while let Some(j) = stack.pop() {
+                let p = points[j as usize];
+                for (lo, hi) in self.rows[j as usize] {
+                    for &(_, _, k) in &self.grid[lo..hi] {
+                        let k = k as usize;
+                        // Labelled points need no distance check: a dense cluster is cheap.
+                        if labels[k].is_none() && within(points[k], p, eps2) {
+                            labels[k] = Some(clusters);
+                            if self.core[k] {
+                                stack.push(k as u32);
                             }
                         }
                     }
                 }
-                self.stack = stack;
-                clusters += 1;
             }
+            clusters += 1;
         }
+        self.stack = stack;
         clusters
     }
 
@@ -77,14 +82,13 @@ impl Dbscan {
         self.grid.sort_unstable();
     }
 
-    /// Every point's ε-neighbourhood from the 3×3 cells around it. Scan order keeps
-    /// consecutive points in the same cell, so the cells' grid ranges are looked up once
-    /// per cell change rather than once per point.
-    fn find_neighbours(&mut self, points: &[[f64; 2]], eps_m: f64) {
+    /// Each point's 3×3-cell grid ranges (scan order keeps consecutive points in one cell,
+    /// so they are looked up once per cell change) and whether it is a core point (counting
+    /// stops at `min_points`).
+    fn find_rows_and_cores(&mut self, points: &[[f64; 2]], eps_m: f64, min_points: usize) {
         let eps2 = eps_m * eps_m;
-        self.neighbours.clear();
-        self.start.clear();
-        self.start.push(0);
+        self.rows.clear();
+        self.core.clear();
         let mut cached: Option<(Cell, RowRanges)> = None;
         for p in points {
             let c = (cell(p[0], eps_m), cell(p[1], eps_m));
@@ -96,16 +100,19 @@ impl Dbscan {
                     rows
                 }
             };
-            for (lo, hi) in rows {
+            let mut count = 0;
+            'rows: for (lo, hi) in rows {
                 for &(_, _, k) in &self.grid[lo..hi] {
-                    let q = points[k as usize];
-                    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-                    if dx * dx + dy * dy <= eps2 {
-                        self.neighbours.push(k);
+                    if within(points[k as usize], *p, eps2) {
+                        count += 1;
+                        if count >= min_points {
+                            break 'rows;
+                        }
                     }
                 }
             }
-            self.start.push(self.neighbours.len());
+            self.rows.push(rows);
+            self.core.push(count >= min_points);
         }
     }
 
@@ -128,6 +135,11 @@ impl Dbscan {
         }
         out
     }
+}
+
+fn within(a: [f64; 2], b: [f64; 2], eps2: f64) -> bool {
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    dx * dx + dy * dy <= eps2
 }
 
 fn cell(v: f64, eps_m: f64) -> i64 {
