@@ -225,9 +225,10 @@ pub struct PerceptionConfig {
     /// Break a cluster where the local direction turns by more than this, degrees. Default 20;
     /// (0, 180).
     pub break_angle_deg: f64,
-    /// Minimum points on each side of a break (besides the break point itself), over which
-    /// each side's direction is fitted, so 1 cm range noise does not shred a flat wall.
-    /// Default 3; [1, 20].
+    /// In a run of at least 4 × this + 1 points, a break lies at least this many points from
+    /// either end, so each side's fitted direction averages range noise (1 cm noise does not
+    /// shred a flat wall); shorter runs (small or far obstacles) may break anywhere. Also the
+    /// number of end points each segment may trim as off its line. Default 3; [1, 20].
     pub break_window_points: usize,
     /// Also break a run whose bend deviates from a straight line by more than this, m: the
     /// deviation is estimated as (chord / 4) · sin(turn) from the two sides' fitted
