@@ -147,5 +147,7 @@ pub fn run(problem: &Path, cfg: &Config, repeat: usize) -> Result<String> {
         last = Some(out);
     }
     let out = last.expect("at least one repeat");
-    Ok(serde_json::to_string_pretty(&to_json(&out, repeats, &times))?)
+    Ok(serde_json::to_string_pretty(&to_json(
+        &out, repeats, &times,
+    ))?)
 }

@@ -8,9 +8,16 @@
 pub struct Dbscan {
     /// (cell north, cell east, point index), sorted.
     grid: Vec<(i64, i64, u32)>,
+    /// Grid ranges of the 3×3 cells around each point's cell.
+    rows: Vec<RowRanges>,
     core: Vec<bool>,
     stack: Vec<u32>,
 }
+
+/// A grid cell (north, east) in units of ε.
+type Cell = (i64, i64);
+/// Index ranges into the sorted grid for the three cell rows around a cell.
+type RowRanges = [(usize, usize); 3];
 
 /// Cluster of each point: `Some(id)` with ids 0, 1, … in order of discovery, `None` = noise.
 pub type Labels = Vec<Option<usize>>;
@@ -30,20 +37,36 @@ impl Dbscan {
         labels.clear();
         labels.resize(points.len(), None);
         self.build_grid(points, eps_m);
+        self.find_rows_and_cores(points, eps_m, min_points);
         let eps2 = eps_m * eps_m;
-        self.core.clear();
-        for i in 0..points.len() {
-            let mut count = 0usize;
-            self.for_each_neighbour(points, i, eps_m, eps2, |_| count += 1);
-            self.core.push(count >= min_points);
-        }
+        let mut stack = std::mem::take(&mut self.stack);
         let mut clusters = 0;
         for i in 0..points.len() {
-            if self.core[i] && labels[i].is_none() {
-                self.expand(points, i, clusters, eps_m, labels);
-                clusters += 1;
+            if !self.core[i] || labels[i].is_some() {
+                continue;
             }
+            // Grow the cluster from core point i with an explicit stack (no recursion).
+            stack.clear();
+            labels[i] = Some(clusters);
+            stack.push(i as u32);
+            while let Some(j) = stack.pop() {
+                let p = points[j as usize];
+                for (lo, hi) in self.rows[j as usize] {
+                    for &(_, _, k) in &self.grid[lo..hi] {
+                        let k = k as usize;
+                        // Labelled points need no distance check: a dense cluster is cheap.
+                        if labels[k].is_none() && within(points[k], p, eps2) {
+                            labels[k] = Some(clusters);
+                            if self.core[k] {
+                                stack.push(k as u32);
+                            }
+                        }
+                    }
+                }
+            }
+            clusters += 1;
         }
+        self.stack = stack;
         clusters
     }
 
@@ -59,63 +82,64 @@ impl Dbscan {
         self.grid.sort_unstable();
     }
 
-    /// Breadth of one cluster from core point `seed`, with an explicit stack (no recursion).
-    fn expand(
-        &mut self,
-        points: &[[f64; 2]],
-        seed: usize,
-        id: usize,
-        eps_m: f64,
-        labels: &mut Labels,
-    ) {
+    /// Each point's 3×3-cell grid ranges (scan order keeps consecutive points in one cell,
+    /// so they are looked up once per cell change) and whether it is a core point (counting
+    /// stops at `min_points`).
+    fn find_rows_and_cores(&mut self, points: &[[f64; 2]], eps_m: f64, min_points: usize) {
         let eps2 = eps_m * eps_m;
-        let mut stack = std::mem::take(&mut self.stack);
-        stack.clear();
-        labels[seed] = Some(id);
-        stack.push(seed as u32);
-        while let Some(j) = stack.pop() {
-            self.for_each_neighbour(points, j as usize, eps_m, eps2, |k| {
-                if labels[k].is_none() {
-                    labels[k] = Some(id);
-                    if self.core[k] {
-                        stack.push(k as u32);
+        self.rows.clear();
+        self.core.clear();
+        let mut cached: Option<(Cell, RowRanges)> = None;
+        for p in points {
+            let c = (cell(p[0], eps_m), cell(p[1], eps_m));
+            let rows = match cached {
+                Some((cc, rows)) if cc == c => rows,
+                _ => {
+                    let rows = self.row_ranges(c);
+                    cached = Some((c, rows));
+                    rows
+                }
+            };
+            let mut count = 0;
+            'rows: for (lo, hi) in rows {
+                for &(_, _, k) in &self.grid[lo..hi] {
+                    if within(points[k as usize], *p, eps2) {
+                        count += 1;
+                        if count >= min_points {
+                            break 'rows;
+                        }
                     }
                 }
-            });
+            }
+            self.rows.push(rows);
+            self.core.push(count >= min_points);
         }
-        self.stack = stack;
     }
 
-    /// Calls `f(k)` for every point k within ε of point i (i itself included).
-    fn for_each_neighbour(
-        &self,
-        points: &[[f64; 2]],
-        i: usize,
-        eps_m: f64,
-        eps2: f64,
-        mut f: impl FnMut(usize),
-    ) {
-        let p = points[i];
-        let (cx, cy) = (cell(p[0], eps_m), cell(p[1], eps_m));
-        for x in [cx.saturating_sub(1), cx, cx.saturating_add(1)] {
-            let lo = self
-                .grid
-                .partition_point(|g| (g.0, g.1) < (x, cy.saturating_sub(1)));
-            let hi = self
-                .grid
-                .partition_point(|g| (g.0, g.1) <= (x, cy.saturating_add(1)));
-            for &(_, _, k) in &self.grid[lo..hi] {
-                let q = points[k as usize];
-                let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-                if dx * dx + dy * dy <= eps2 {
-                    f(k as usize);
-                }
-            }
-            if x == i64::MAX {
-                break; // saturated: the next x would repeat this row
+    /// Grid index ranges of the three cell rows (north − 1, north, north + 1), each
+    /// spanning east − 1 ..= east + 1, around cell `c`; saturated rows collapse to empty.
+    fn row_ranges(&self, c: Cell) -> RowRanges {
+        let (cx, cy) = c;
+        let mut out = [(0, 0); 3];
+        let xs = [cx.checked_sub(1), Some(cx), cx.checked_add(1)];
+        for (slot, x) in out.iter_mut().zip(xs) {
+            if let Some(x) = x {
+                let lo = self
+                    .grid
+                    .partition_point(|g| (g.0, g.1) < (x, cy.saturating_sub(1)));
+                let hi = self
+                    .grid
+                    .partition_point(|g| (g.0, g.1) <= (x, cy.saturating_add(1)));
+                *slot = (lo, hi.max(lo));
             }
         }
+        out
     }
+}
+
+fn within(a: [f64; 2], b: [f64; 2], eps2: f64) -> bool {
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    dx * dx + dy * dy <= eps2
 }
 
 fn cell(v: f64, eps_m: f64) -> i64 {
@@ -160,5 +184,36 @@ mod tests {
         let mut labels = Vec::new();
         assert_eq!(Dbscan::default().run(&pts, 0.2, 5, &mut labels), 0);
         assert!(labels.iter().all(Option::is_none));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn agrees_with_brute_force_dbscan(
+            pts in proptest::collection::vec(proptest::array::uniform2(-1.0..1.0f64), 0..120),
+            eps in 0.05..0.4f64, min_points in 1usize..6,
+        ) {
+            let mut labels = Vec::new();
+            Dbscan::default().run(&pts, eps, min_points, &mut labels);
+            let near = |i: usize, j: usize| {
+                let (dx, dy) = (pts[i][0] - pts[j][0], pts[i][1] - pts[j][1]);
+                dx * dx + dy * dy <= eps * eps
+            };
+            let n = pts.len();
+            let core: Vec<bool> = (0..n).map(|i| (0..n).filter(|&j| near(i, j)).count() >= min_points).collect();
+            for i in 0..n {
+                for j in 0..n {
+                    // Core points within ε share a cluster.
+                    if core[i] && core[j] && near(i, j) {
+                        proptest::prop_assert_eq!(labels[i], labels[j]);
+                    }
+                }
+                // Clustered iff core or within ε of a core point, whose cluster it takes.
+                let core_nbrs: Vec<usize> = (0..n).filter(|&j| core[j] && near(i, j)).collect();
+                proptest::prop_assert_eq!(labels[i].is_some(), !core_nbrs.is_empty());
+                if let Some(l) = labels[i] {
+                    proptest::prop_assert!(core_nbrs.iter().any(|&j| labels[j] == Some(l)));
+                }
+            }
+        }
     }
 }
