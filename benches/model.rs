@@ -10,7 +10,9 @@ fn bench_model(c: &mut Criterion) {
     x[ix::VN] = 0.2;
     x[ix::ALPHA] = 0.7;
     let u = hover_input(&d.params);
-    c.bench_function("model/F", |b| b.iter(|| d.step(black_box(&x), black_box(&u))));
+    c.bench_function("model/F", |b| {
+        b.iter(|| d.step(black_box(&x), black_box(&u)))
+    });
     c.bench_function("model/F_with_jacobians", |b| {
         b.iter(|| d.linearize(black_box(&x), black_box(&u)))
     });

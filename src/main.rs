@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "morphoplan", version, about = "Onboard MPC flight planner for a morphing quadrotor")]
+#[command(
+    name = "morphoplan",
+    version,
+    about = "Onboard MPC flight planner for a morphing quadrotor"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

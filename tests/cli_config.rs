@@ -20,21 +20,30 @@ fn default_config_is_accepted_with_a_summary() {
     let (code, out, _) = check("config/default.toml");
     assert_eq!(code, 0);
     assert!(out.contains("config/default.toml: ok"), "{out}");
-    assert!(out.contains("width 0.482 m unfolded / 0.160 m folded"), "{out}");
+    assert!(
+        out.contains("width 0.482 m unfolded / 0.160 m folded"),
+        "{out}"
+    );
 }
 
 #[test]
 fn negative_mass_is_rejected_naming_the_key() {
     let (code, _, err) = check("tests/data/bad_negative_mass.toml");
     assert_eq!(code, 2);
-    assert!(err.contains("tests/data/bad_negative_mass.toml: vehicle.mass_kg = -1.8: must be > 0"), "{err}");
+    assert!(
+        err.contains("tests/data/bad_negative_mass.toml: vehicle.mass_kg = -1.8: must be > 0"),
+        "{err}"
+    );
 }
 
 #[test]
 fn unknown_key_is_rejected_with_line_and_allowed_keys() {
     let (code, _, err) = check("tests/data/bad_unknown_key.toml");
     assert_eq!(code, 2);
-    assert!(err.contains("bad_unknown_key.toml:3:1: mpc.horizon: unknown field `horizon`"), "{err}");
+    assert!(
+        err.contains("bad_unknown_key.toml:3:1: mpc.horizon: unknown field `horizon`"),
+        "{err}"
+    );
     assert!(err.contains("horizon_steps"), "{err}");
 }
 
@@ -49,5 +58,8 @@ fn malformed_toml_reports_line_and_column() {
 fn missing_file_is_an_error_naming_it() {
     let (code, _, err) = check("tests/data/does_not_exist.toml");
     assert_eq!(code, 2);
-    assert!(err.contains("tests/data/does_not_exist.toml: cannot read"), "{err}");
+    assert!(
+        err.contains("tests/data/does_not_exist.toml: cannot read"),
+        "{err}"
+    );
 }

@@ -60,7 +60,11 @@ impl<'a> Checker<'a> {
     /// An integer in the closed interval [lo, hi].
     pub fn within_int(&mut self, key: &str, v: u64, lo: u64, hi: u64) {
         if v < lo || v > hi {
-            self.push(key, v.to_string(), format!("must be an integer in [{lo}, {hi}]"));
+            self.push(
+                key,
+                v.to_string(),
+                format!("must be an integer in [{lo}, {hi}]"),
+            );
         }
     }
 

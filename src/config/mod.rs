@@ -57,7 +57,10 @@ pub enum ConfigError {
 }
 
 fn list(v: &[Violation]) -> String {
-    v.iter().map(|v| v.to_string()).collect::<Vec<_>>().join("; ")
+    v.iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 impl Config {
@@ -191,7 +194,10 @@ mod tests {
         let e = Config::from_toml_str("[mpc]\nhorizon = 3\n", Path::new("f.toml"))
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("f.toml:2:1: mpc.horizon: unknown field `horizon`"), "{e}");
+        assert!(
+            e.starts_with("f.toml:2:1: mpc.horizon: unknown field `horizon`"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -205,7 +211,29 @@ mod tests {
     #[test]
     fn cross_key_rule_thrust_bounds() {
         let toml = "[vehicle]\nthrust_min_n = 9.0\nthrust_max_n = 8.0\n";
-        let e = Config::from_toml_str(toml, Path::new("f.toml")).unwrap_err().to_string();
-        assert!(e.contains("vehicle.thrust_min_n = 9: must be < vehicle.thrust_max_n"), "{e}");
+        let e = Config::from_toml_str(toml, Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("vehicle.thrust_min_n = 9: must be < vehicle.thrust_max_n"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn lidar_scan_mode_and_baud_are_checked() {
+        let cfg = Config::from_toml_str("[lidar]\nscan_mode = \"dense\"\n", Path::new("f.toml"));
+        assert_eq!(cfg.unwrap().lidar.scan_mode, ScanMode::Dense);
+        let e = Config::from_toml_str("[lidar]\nscan_mode = \"turbo\"\n", Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lidar.scan_mode: unknown variant `turbo`"),
+            "{e}"
+        );
+        let e = Config::from_toml_str("[lidar]\nbaud = 1200\n", Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lidar.baud = 1200"), "{e}");
     }
 }

@@ -87,7 +87,8 @@ impl VehicleConfig {
             self.thrust_min_n,
             "must be < vehicle.thrust_max_n",
         );
-        let hover = self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
+        let hover =
+            self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_deg.to_radians().cos());
         c.rule(
             hover < self.thrust_max_n,
             "thrust_max_n",
@@ -267,7 +268,12 @@ impl PerceptionConfig {
             self.break_angle_deg,
             "must be in (0, 180)",
         );
-        c.within_int("break_window_points", self.break_window_points as u64, 1, 20);
+        c.within_int(
+            "break_window_points",
+            self.break_window_points as u64,
+            1,
+            20,
+        );
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);
@@ -340,6 +346,28 @@ pub struct LidarConfig {
     pub mount_yaw_deg: f64,
     /// Sensor mounted upside down (its clockwise is the body's counter-clockwise). Default false.
     pub flip: bool,
+    /// RPLIDAR measurement mode: `"standard"` (SCAN, 5-byte nodes), `"express"` (legacy
+    /// capsules), `"dense"` (dense capsules) or `"auto"` (the device's typical mode where it
+    /// reports one, else standard). Default "auto".
+    pub scan_mode: ScanMode,
+    /// Serial line rate for `rplidar:` sources without an explicit `:baud`, bit/s (A1/A2:
+    /// 115200, A3/S1: 256000, S2/S3: 1000000). Default 115200; [9600, 4000000].
+    pub baud: u32,
+}
+
+/// RPLIDAR measurement mode of `lidar.scan_mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScanMode {
+    /// SCAN (0x20), 5-byte nodes (answer type 0x81).
+    Standard,
+    /// EXPRESS_SCAN legacy capsules (answer type 0x82).
+    Express,
+    /// EXPRESS_SCAN dense capsules (answer type 0x85).
+    Dense,
+    /// The device's typical scan mode (GET_LIDAR_CONF), standard when it cannot say.
+    #[default]
+    Auto,
 }
 
 impl Default for LidarConfig {
@@ -352,6 +380,8 @@ impl Default for LidarConfig {
             mount_offset_m: [0.0, 0.0, -0.13],
             mount_yaw_deg: 0.0,
             flip: false,
+            scan_mode: ScanMode::Auto,
+            baud: 115_200,
         }
     }
 }
@@ -374,12 +404,15 @@ impl LidarConfig {
             "must be finite and > lidar.range_min_m",
         );
         c.rule(
-            self.mount_offset_m.iter().all(|v| v.is_finite() && v.abs() <= 2.0),
+            self.mount_offset_m
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= 2.0),
             "mount_offset_m",
             format!("{:?}", self.mount_offset_m),
             "each component must be finite and within 2 m",
         );
         c.within("mount_yaw_deg", self.mount_yaw_deg, -360.0, 360.0);
+        c.within_int("baud", u64::from(self.baud), 9_600, 4_000_000);
     }
 }
 

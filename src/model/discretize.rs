@@ -24,9 +24,8 @@ pub struct Discretizer {
 }
 
 fn rk4_step<T: Real>(prm: &VehicleParams, x: &[T; NX], u: &[T; NU], h: f64) -> [T; NX] {
-    let axpy = |x: &[T; NX], k: &[T; NX], a: f64| -> [T; NX] {
-        std::array::from_fn(|i| x[i] + k[i] * a)
-    };
+    let axpy =
+        |x: &[T; NX], k: &[T; NX], a: f64| -> [T; NX] { std::array::from_fn(|i| x[i] + k[i] * a) };
     let k1 = f(prm, x, u);
     let k2 = f(prm, &axpy(x, &k1, 0.5 * h), u);
     let k3 = f(prm, &axpy(x, &k2, 0.5 * h), u);
@@ -91,7 +90,13 @@ mod tests {
                 x[ix::PITCH] *= 0.5;
                 x[ix::YAW] *= 3.0;
                 x[ix::ALPHA] = 0.8 + 0.75 * x[ix::ALPHA];
-                let u = [5.5 + 3.0 * us[0], 5.5 + 3.0 * us[1], 5.5 + 3.0 * us[2], 5.5 + 3.0 * us[3], us[4]];
+                let u = [
+                    5.5 + 3.0 * us[0],
+                    5.5 + 3.0 * us[1],
+                    5.5 + 3.0 * us[2],
+                    5.5 + 3.0 * us[3],
+                    us[4],
+                ];
                 (x, u)
             })
     }

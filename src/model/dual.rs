@@ -82,7 +82,10 @@ impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     fn mul(mut self, o: Self) -> Self {
         let (a, b) = (self.v, o.v);
-        self.d.iter_mut().zip(o.d).for_each(|(x, y)| *x = *x * b + a * y);
+        self.d
+            .iter_mut()
+            .zip(o.d)
+            .for_each(|(x, y)| *x = *x * b + a * y);
         self.v = a * b;
         self
     }
@@ -94,7 +97,10 @@ impl<const N: usize> Div for Dual<N> {
         let (a, b) = (self.v, o.v);
         let inv = 1.0 / b;
         let q = a * inv;
-        self.d.iter_mut().zip(o.d).for_each(|(x, y)| *x = (*x - q * y) * inv);
+        self.d
+            .iter_mut()
+            .zip(o.d)
+            .for_each(|(x, y)| *x = (*x - q * y) * inv);
         self.v = q;
         self
     }

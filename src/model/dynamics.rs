@@ -145,7 +145,11 @@ mod tests {
         let d = 25f64.to_radians();
         let arm = 0.228 * d.cos() * s + 0.055 * d.sin() * s;
         let expect = 2.0 * arm / ((0.0181129 + 0.0028706) / 2.0);
-        assert!((xd[ix::P] - expect).abs() < 1e-9, "{} vs {expect}", xd[ix::P]);
+        assert!(
+            (xd[ix::P] - expect).abs() < 1e-9,
+            "{} vs {expect}",
+            xd[ix::P]
+        );
         assert_eq!(xd[ix::Q], 0.0);
     }
 

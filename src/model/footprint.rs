@@ -7,7 +7,12 @@ use super::params::VehicleParams;
 pub fn rotor_positions_body_m(prm: &VehicleParams, alpha_rad: f64) -> [[f64; 2]; 4] {
     let (s, c) = VehicleParams::arm_sc(alpha_rad);
     let l = prm.arm_length_m;
-    [[l * c, l * s], [-l * c, -l * s], [l * c, -l * s], [-l * c, l * s]]
+    [
+        [l * c, l * s],
+        [-l * c, -l * s],
+        [l * c, -l * s],
+        [-l * c, l * s],
+    ]
 }
 
 /// Half-width along body y including the props: l s + r_prop, m.
@@ -40,7 +45,12 @@ impl Footprint {
     /// The footprint at position (north, east) and yaw ψ (0 = north, clockwise from above).
     pub fn at(prm: &VehicleParams, p_ne_m: [f64; 2], yaw_rad: f64, alpha_rad: f64) -> Self {
         let (sy, cy) = yaw_rad.sin_cos();
-        let to_world = |b: [f64; 2]| [p_ne_m[0] + cy * b[0] - sy * b[1], p_ne_m[1] + sy * b[0] + cy * b[1]];
+        let to_world = |b: [f64; 2]| {
+            [
+                p_ne_m[0] + cy * b[0] - sy * b[1],
+                p_ne_m[1] + sy * b[0] + cy * b[1],
+            ]
+        };
         let r = rotor_positions_body_m(prm, alpha_rad).map(to_world);
         Self {
             rotors_m: r,
@@ -77,6 +87,8 @@ mod tests {
         let prm = VehicleParams::default();
         // Yaw +π/2 (nose east): folded rotors lie along east.
         let fp = Footprint::at(&prm, [1.0, 2.0], FRAC_PI_2, FRAC_PI_2);
-        assert!((fp.rotors_m[0][0] - 1.0).abs() < 1e-12 && (fp.rotors_m[0][1] - 2.228).abs() < 1e-12);
+        assert!(
+            (fp.rotors_m[0][0] - 1.0).abs() < 1e-12 && (fp.rotors_m[0][1] - 2.228).abs() < 1e-12
+        );
     }
 }

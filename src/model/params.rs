@@ -69,14 +69,22 @@ impl VehicleParams {
     pub fn inertia_kgm2(&self, alpha_rad: f64) -> [f64; 3] {
         let (s, c) = Self::arm_sc(alpha_rad);
         let (a, b) = (self.inertia_a_kgm2, self.inertia_b_kgm2);
-        [a * s * s + b * c * c, a * c * c + b * s * s, self.inertia_c_kgm2]
+        [
+            a * s * s + b * c * c,
+            a * c * c + b * s * s,
+            self.inertia_c_kgm2,
+        ]
     }
 
     /// Lever arms (roll, pitch) per newton of the differential thrust, m:
     /// (l cos δ · s + k_m sin δ · c, l cos δ · c + k_m sin δ · s).
     pub fn torque_arms_m(&self, alpha_rad: f64) -> [f64; 2] {
         let (s, c) = Self::arm_sc(alpha_rad);
-        let (l, km, d) = (self.arm_length_m, self.yaw_moment_ratio_m, self.rotor_tilt_rad);
+        let (l, km, d) = (
+            self.arm_length_m,
+            self.yaw_moment_ratio_m,
+            self.rotor_tilt_rad,
+        );
         [
             l * d.cos() * s + km * d.sin() * c,
             l * d.cos() * c + km * d.sin() * s,
