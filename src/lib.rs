@@ -5,5 +5,6 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod lidar;
 pub mod model;
 pub mod perception;

@@ -1,0 +1,4 @@
+//! LiDAR input: the RPLIDAR protocol, its device emulator, the serial transport and the
+//! LiDAR sources every scan reader goes through (DESIGN.md §1–2).
+
+pub mod rplidar;
