@@ -171,10 +171,8 @@ fn encoder_made_express_and_dense_streams_decode_to_their_points() {
         assert_eq!(got, expect, "dense = {dense}");
         assert_eq!(d.stats.skipped_bytes, 0);
         let starts = nodes(&events).iter().filter(|n| n.start).count();
-        assert_eq!(
-            starts, 3,
-            "one start flag per turn, at 0° (dense = {dense})"
-        );
+        // Wraps after the first turn are flagged; the stream's first sample has no predecessor.
+        assert_eq!(starts, 2, "dense = {dense}");
     }
 }
 

@@ -17,7 +17,8 @@
 //! A capsule's samples are spread evenly from its own start angle to the *next* capsule's,
 //! so capsule k decodes when capsule k + 1 arrives. Sample i of a legacy capsule lies at
 //! `ω_k + i·Δ/32 − dθ_i`, of a dense one at `ω_k + i·Δ/40`, where Δ is the angle from ω_k to
-//! ω_{k+1} (wrapped into [0, 360)). Computed in Q16 degrees like Slamtec's SDK.
+//! ω_{k+1} (wrapped into [0, 360)). Computed in Q16 degrees like Slamtec's SDK. Capsules
+//! carry no per-sample start flag: [`CapsulePairer`] sets it where the angle wraps past 0°.
 
 use super::node::{Node, FULL_TURN_Q6};
 
@@ -149,7 +150,7 @@ impl Capsule {
     }
 
     /// The samples of `self`, spread up to `next_start_q6` (the next capsule's ω), appended
-    /// to `out`. A sample gets the start flag when its angle is the first past 0°.
+    /// to `out` without start flags.
     pub fn nodes(&self, next_start_q6: u16, out: &mut Vec<Node>) {
         let n = self.distances_mm.len().max(1) as i64;
         let (a0, a1) = (i64::from(self.start_angle_q6), i64::from(next_start_q6));
@@ -162,12 +163,11 @@ impl Capsule {
         for (i, &mm) in self.distances_mm.iter().enumerate() {
             let offset_q16 = i64::from(self.offsets_q3.get(i).copied().unwrap_or(0)) << 13;
             let angle_q6 = ((cur_q16 - offset_q16).rem_euclid(FULL_TURN_Q16) >> 10) as u16;
-            let start = inc_q16 > 0 && cur_q16.rem_euclid(FULL_TURN_Q16) < inc_q16;
             out.push(Node {
                 angle_q6: angle_q6.min(FULL_TURN_Q6 - 1),
                 dist_q2: u32::from(mm) << 2,
                 quality: if mm > 0 { CAPSULE_QUALITY } else { 0 },
-                start,
+                start: false,
             });
             cur_q16 += inc_q16;
         }
@@ -202,6 +202,7 @@ impl Capsule {
 #[derive(Debug, Default)]
 pub struct CapsulePairer {
     prev: Option<Capsule>,
+    last_angle_q6: Option<u16>,
 }
 
 impl CapsulePairer {
@@ -210,15 +211,29 @@ impl CapsulePairer {
     pub fn push(&mut self, c: Capsule, out: &mut Vec<Node>) {
         if let Some(p) = self.prev.take() {
             if !c.new_scan {
+                let first = out.len();
                 p.nodes(c.start_angle_q6, out);
+                self.flag_wraps(&mut out[first..]);
             }
         }
         self.prev = Some(c);
     }
 
+    /// Marks the first sample of each revolution: where the angle falls by more than half
+    /// a turn (dθ may move neighbours back by a few degrees; that is no wrap).
+    fn flag_wraps(&mut self, nodes: &mut [Node]) {
+        for n in nodes {
+            if let Some(last) = self.last_angle_q6 {
+                n.start = n.angle_q6 + FULL_TURN_Q6 / 2 < last;
+            }
+            self.last_angle_q6 = Some(n.angle_q6);
+        }
+    }
+
     /// Forgets the pending capsule (after corruption or a new command).
     pub fn reset(&mut self) {
         self.prev = None;
+        self.last_angle_q6 = None;
     }
 }
 
@@ -261,14 +276,17 @@ mod tests {
     }
 
     #[test]
-    fn dense_wraps_and_flags_the_first_sample_past_zero() {
+    fn dense_pairs_wrap_and_flag_the_first_sample_past_zero() {
         // ω_k = 359°, ω_k+1 = 1.5° (Δ = 2.5°, 1/16° per sample): sample 16 lands on 0°.
         let c = capsule(359 * 64, 700, DENSE_SAMPLES);
         let b = c.encode_dense();
         assert_eq!(check(&b), Ok(()));
         let parsed = Capsule::parse_dense(&b);
+        let next = capsule(96, 0, DENSE_SAMPLES);
         let mut out = Vec::new();
-        parsed.nodes(96, &mut out);
+        let mut pairer = CapsulePairer::default();
+        pairer.push(parsed, &mut out);
+        pairer.push(next, &mut out);
         let starts: Vec<usize> = (0..40).filter(|&i| out[i].start).collect();
         assert_eq!(starts, vec![16]);
         assert_eq!(out[16].angle_q6, 0);
