@@ -251,6 +251,10 @@ impl SampleRate {
 pub mod conf {
     /// u16 rpm, u16 PWM: the desired rotation speed.
     pub const DESIRED_ROT_FREQ: u32 = 0x01;
+    /// u16 rpm, u16 PWM: the slowest rotation speed.
+    pub const MIN_ROT_FREQ: u32 = 0x04;
+    /// u16 rpm, u16 PWM: the fastest rotation speed.
+    pub const MAX_ROT_FREQ: u32 = 0x05;
     /// u16: number of scan modes.
     pub const SCAN_MODE_COUNT: u32 = 0x70;
     /// per mode (u16 id): u32, µs per sample in Q8.
