@@ -3,3 +3,4 @@
 
 pub mod emulator;
 pub mod rplidar;
+pub mod serial;
