@@ -8,3 +8,4 @@ pub mod config;
 pub mod lidar;
 pub mod model;
 pub mod perception;
+pub mod record;

@@ -4,3 +4,4 @@
 pub mod emulator;
 pub mod rplidar;
 pub mod serial;
+pub mod source;

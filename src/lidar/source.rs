@@ -1,0 +1,293 @@
+//! LiDAR source strings, used everywhere a scan stream is read:
+//!
+//! * `rplidar:/dev/ttyUSB0[:baud]` — a live RPLIDAR on a serial port ([`super::serial`]);
+//!   without `:baud`, `lidar.baud` applies;
+//! * `rplidar-capture:FILE` — raw bytes as read from the serial line, starting with a
+//!   response descriptor (stamps: revolution index / `lidar.rate_hz`);
+//! * `replay:LOG.mcap` — the scans of a flight record ([`crate::record`]);
+//! * `csv:SCAN.csv` — header `angle_rad,range_m[,quality]` (one revolution) or
+//!   `revolution,angle_rad,range_m[,quality]` (several, as `lidar-dump` prints them).
+//!
+//! Every source yields scans in the sensor frame (angles clockwise, radians, as the device
+//! reports them); [`to_body_frame`] applies the mount yaw and flip of `[lidar]`.
+
+use super::rplidar::{Decoder, Event, RevolutionAssembler};
+use super::serial::{SerialConfig, SerialLidar};
+use crate::config::LidarConfig;
+use crate::perception::Scan;
+use crate::record::{Record, RecordReader};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+
+/// Why a source string or its stream failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    #[error("bad LiDAR source {input:?}: {reason} (expected rplidar:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv)")]
+    Parse { input: String, reason: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}: {reason}")]
+    Csv {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    #[error("{path}: {source}")]
+    Record {
+        path: PathBuf,
+        #[source]
+        source: crate::record::RecordError,
+    },
+    #[error("no revolution from {path} for {waited_s} s")]
+    Silent { path: String, waited_s: u64 },
+}
+
+/// A parsed source string.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LidarSource {
+    Rplidar { path: String, baud: Option<u32> },
+    RplidarCapture(PathBuf),
+    Replay(PathBuf),
+    Csv(PathBuf),
+}
+
+impl FromStr for LidarSource {
+    type Err = SourceError;
+
+    fn from_str(s: &str) -> Result<Self, SourceError> {
+        let bad = |reason: &str| SourceError::Parse {
+            input: s.to_string(),
+            reason: reason.to_string(),
+        };
+        let (scheme, rest) = s.split_once(':').ok_or_else(|| bad("no scheme"))?;
+        if rest.is_empty() {
+            return Err(bad("empty path"));
+        }
+        match scheme {
+            "rplidar" => parse_rplidar(rest).map_err(|r| bad(&r)),
+            "rplidar-capture" => Ok(Self::RplidarCapture(rest.into())),
+            "replay" => Ok(Self::Replay(rest.into())),
+            "csv" => Ok(Self::Csv(rest.into())),
+            other => Err(bad(&format!("unknown scheme {other:?}"))),
+        }
+    }
+}
+
+fn parse_rplidar(rest: &str) -> Result<LidarSource, String> {
+    let (path, baud) = match rest.rsplit_once(':') {
+        Some((p, b)) if !b.is_empty() && b.bytes().all(|c| c.is_ascii_digit()) => {
+            let baud: u32 = b
+                .parse()
+                .map_err(|_| format!("baud {b:?} is out of range"))?;
+            if !(9_600..=4_000_000).contains(&baud) {
+                return Err(format!("baud {baud} is outside [9600, 4000000]"));
+            }
+            (p, Some(baud))
+        }
+        _ => (rest, None),
+    };
+    if path.is_empty() {
+        return Err("empty device path".into());
+    }
+    Ok(LidarSource::Rplidar {
+        path: path.to_string(),
+        baud,
+    })
+}
+
+/// A stream of revolutions.
+pub enum ScanStream {
+    Live {
+        lidar: SerialLidar,
+        path: String,
+        wait: Duration,
+    },
+    Buffered(VecDeque<Scan>),
+}
+
+impl ScanStream {
+    /// The next revolution; `Ok(None)` at the end of a file.
+    ///
+    /// # Errors
+    /// [`SourceError::Silent`] when a live device sends nothing for the wait time.
+    pub fn next_scan(&mut self) -> Result<Option<Scan>, SourceError> {
+        match self {
+            ScanStream::Buffered(q) => Ok(q.pop_front()),
+            ScanStream::Live { lidar, path, wait } => match lidar.recv_timeout(*wait) {
+                Ok(s) => Ok(Some(s)),
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Ok(None),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(SourceError::Silent {
+                    path: path.clone(),
+                    waited_s: wait.as_secs(),
+                }),
+            },
+        }
+    }
+}
+
+impl LidarSource {
+    /// Opens the source; a live device is retried in the background, files are read whole.
+    ///
+    /// # Errors
+    /// [`SourceError`] naming the file and what was wrong.
+    pub fn open(&self, cfg: &LidarConfig, epoch: Instant) -> Result<ScanStream, SourceError> {
+        match self {
+            LidarSource::Rplidar { path, baud } => {
+                let sc = SerialConfig::new(path, baud.unwrap_or(cfg.baud), cfg.scan_mode);
+                let lidar = SerialLidar::spawn(sc, epoch).map_err(|source| SourceError::Io {
+                    path: path.into(),
+                    source,
+                })?;
+                Ok(ScanStream::Live {
+                    lidar,
+                    path: path.clone(),
+                    wait: Duration::from_secs(10),
+                })
+            }
+            LidarSource::RplidarCapture(p) => {
+                let bytes = std::fs::read(p).map_err(|source| SourceError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
+                Ok(ScanStream::Buffered(
+                    decode_capture(&bytes, cfg.rate_hz).into(),
+                ))
+            }
+            LidarSource::Csv(p) => Ok(ScanStream::Buffered(read_scan_csv(p)?.into())),
+            LidarSource::Replay(p) => {
+                let err = |source| SourceError::Record {
+                    path: p.clone(),
+                    source,
+                };
+                let reader = RecordReader::open(p).map_err(err)?;
+                let scans = reader.filter_map(|r| match r {
+                    Ok(Record::Scan { scan, .. }) => Some(scan),
+                    _ => None,
+                });
+                Ok(ScanStream::Buffered(scans.collect()))
+            }
+        }
+    }
+}
+
+/// Decodes raw serial bytes into revolutions stamped `index / rate_hz`.
+pub fn decode_capture(bytes: &[u8], rate_hz: f64) -> Vec<Scan> {
+    let mut events = Vec::new();
+    Decoder::new().feed(bytes, &mut events);
+    let mut asm = RevolutionAssembler::new();
+    let mut scans = Vec::new();
+    for e in &events {
+        if let Event::Node(n) = e {
+            let t = scans.len() as f64 / rate_hz.max(1e-9);
+            scans.extend(asm.push(n, t));
+        }
+    }
+    scans
+}
+
+/// Reads a scan CSV (`[revolution,]angle_rad,range_m[,quality]`).
+///
+/// Kept small and local to the source on purpose: perception's own scan CSV reader
+/// (`perception::scan_csv`, written in parallel) should replace it when both land.
+///
+/// # Errors
+/// [`SourceError::Csv`] with the line and what was wrong.
+pub fn read_scan_csv(path: &std::path::Path) -> Result<Vec<Scan>, SourceError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SourceError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let err = |line: usize, reason: String| SourceError::Csv {
+        path: path.into(),
+        line,
+        reason,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .map(|(_, h)| h.split(',').map(str::trim).collect())
+        .unwrap_or_default();
+    let with_rev = header.first() == Some(&"revolution");
+    let cols = &header[usize::from(with_rev)..];
+    if cols.len() < 2
+        || cols[0] != "angle_rad"
+        || cols[1] != "range_m"
+        || (cols.len() == 3 && cols[2] != "quality")
+        || cols.len() > 3
+    {
+        return Err(err(
+            1,
+            format!(
+                "header must be [revolution,]angle_rad,range_m[,quality], got {:?}",
+                header.join(",")
+            ),
+        ));
+    }
+    let has_q = cols.len() == 3;
+    let mut scans: Vec<(i64, Scan)> = Vec::new();
+    for (i, line) in lines {
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != header.len() {
+            return Err(err(
+                i + 1,
+                format!("{} fields, the header has {}", f.len(), header.len()),
+            ));
+        }
+        let num = |k: usize| {
+            f[k].parse::<f64>()
+                .map_err(|_| err(i + 1, format!("{:?} is not a number", f[k])))
+        };
+        let rev = if with_rev { num(0)? as i64 } else { 0 };
+        let o = usize::from(with_rev);
+        let (a, r) = (num(o)?, num(o + 1)?);
+        let q = if has_q {
+            Some(
+                f[o + 2]
+                    .parse::<u8>()
+                    .map_err(|_| err(i + 1, format!("quality {:?} is not 0..255", f[o + 2])))?,
+            )
+        } else {
+            None
+        };
+        if scans.last().map_or(true, |(k, _)| *k != rev) {
+            let quality = has_q.then(Vec::new);
+            scans.push((
+                rev,
+                Scan {
+                    stamp_s: scans.len() as f64,
+                    quality,
+                    ..Scan::default()
+                },
+            ));
+        }
+        let s = &mut scans.last_mut().expect("pushed above").1;
+        s.angles_rad.push(a);
+        s.ranges_m.push(r);
+        if let (Some(qs), Some(q)) = (s.quality.as_mut(), q) {
+            qs.push(q);
+        }
+    }
+    Ok(scans.into_iter().map(|(_, s)| s).collect())
+}
+
+/// Sensor frame → body frame (DESIGN.md §3): flip (upside-down mount) mirrors the bearing,
+/// then the mount yaw is added, clockwise, degrees in config.
+pub fn to_body_frame(scan: &mut Scan, cfg: &LidarConfig) {
+    let yaw = cfg.mount_yaw_deg.to_radians();
+    for a in &mut scan.angles_rad {
+        let s = if cfg.flip { -*a } else { *a };
+        *a = (s + yaw).rem_euclid(std::f64::consts::TAU);
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,56 @@
+use super::*;
+
+#[test]
+fn parses_every_scheme() {
+    let p = |s: &str| s.parse::<LidarSource>().unwrap();
+    assert_eq!(
+        p("rplidar:/dev/ttyUSB0"),
+        LidarSource::Rplidar {
+            path: "/dev/ttyUSB0".into(),
+            baud: None
+        }
+    );
+    assert_eq!(
+        p("rplidar:/dev/ttyUSB0:256000"),
+        LidarSource::Rplidar {
+            path: "/dev/ttyUSB0".into(),
+            baud: Some(256_000)
+        }
+    );
+    assert_eq!(
+        p("rplidar-capture:a.bin"),
+        LidarSource::RplidarCapture("a.bin".into())
+    );
+    assert_eq!(p("replay:f.mcap"), LidarSource::Replay("f.mcap".into()));
+    assert_eq!(p("csv:s.csv"), LidarSource::Csv("s.csv".into()));
+}
+
+#[test]
+fn bad_strings_say_what_is_wrong() {
+    let e = |s: &str| s.parse::<LidarSource>().unwrap_err().to_string();
+    assert!(
+        e("/dev/ttyUSB0").contains("no scheme"),
+        "{}",
+        e("/dev/ttyUSB0")
+    );
+    assert!(e("lidar:/dev/x").contains("unknown scheme \"lidar\""));
+    assert!(e("csv:").contains("empty path"));
+    assert!(e("rplidar:/dev/ttyUSB0:1200").contains("baud 1200 is outside"));
+    assert!(e("rplidar::115200").contains("empty device path"));
+}
+
+#[test]
+fn mount_flip_then_yaw() {
+    let mut s = Scan {
+        angles_rad: vec![0.5],
+        ranges_m: vec![1.0],
+        ..Scan::default()
+    };
+    let cfg = LidarConfig {
+        flip: true,
+        mount_yaw_deg: 90.0,
+        ..LidarConfig::default()
+    };
+    to_body_frame(&mut s, &cfg);
+    assert!((s.angles_rad[0] - (std::f64::consts::FRAC_PI_2 - 0.5)).abs() < 1e-12);
+}

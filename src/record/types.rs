@@ -1,0 +1,130 @@
+//! The JSON records of a flight record (one serde struct per channel).
+
+use crate::perception::Segment;
+use serde::{Deserialize, Serialize};
+
+/// Vehicle state x (DESIGN.md §4) as the planner received it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StateRecord {
+    /// State time (monotonic, s).
+    pub t_s: f64,
+    pub position_ned_m: [f64; 3],
+    pub velocity_ned_mps: [f64; 3],
+    /// Roll φ, pitch θ, yaw ψ (configuration frame), rad.
+    pub euler_rad: [f64; 3],
+    /// Body rates p, q, r (FRD), rad/s.
+    pub body_rates_radps: [f64; 3],
+    /// Joint angle α, rad, and its rate, rad/s.
+    pub joint_rad: f64,
+    pub joint_rate_radps: f64,
+}
+
+/// The obstacle segments perception produced from one scan (world frame, m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentsRecord {
+    /// Stamp of the scan they came from (monotonic, s).
+    pub t_s: f64,
+    pub segments: Vec<Segment>,
+}
+
+/// One planner output: the predicted nodes x_0 … x_N.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRecord {
+    /// Time of x_0 (monotonic, s); node k is at t_s + k·dt_s.
+    pub t_s: f64,
+    pub dt_s: f64,
+    pub position_ned_m: Vec<[f64; 3]>,
+    pub yaw_rad: Vec<f64>,
+    pub joint_rad: Vec<f64>,
+    /// Solver status (`Converged`, `MaxIterations`, …) and solve time, s.
+    pub status: String,
+    pub solve_time_s: f64,
+}
+
+/// One setpoint sent to the autopilot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetpointRecord {
+    pub t_s: f64,
+    pub position_ned_m: [f64; 3],
+    pub velocity_ned_mps: [f64; 3],
+    pub acceleration_ned_mps2: [f64; 3],
+    /// Yaw in the configuration frame ψ, rad (the autopilot gets ψ + factor·α).
+    pub yaw_rad: f64,
+    pub joint_rad: f64,
+}
+
+/// JSON Schemas (`jsonschema` encoding) of the records, for viewers.
+pub mod schema {
+    fn vec3() -> &'static str {
+        r#"{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}"#
+    }
+
+    fn object(title: &str, props: &[(&str, String)]) -> String {
+        let p: Vec<String> = props.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
+        format!(
+            r#"{{"title":"{title}","type":"object","properties":{{{}}}}}"#,
+            p.join(",")
+        )
+    }
+
+    const NUM: &str = r#"{"type":"number"}"#;
+
+    pub fn state() -> String {
+        let v = vec3().to_string();
+        object(
+            "morphoplan.StateRecord",
+            &[
+                ("t_s", NUM.into()),
+                ("position_ned_m", v.clone()),
+                ("velocity_ned_mps", v.clone()),
+                ("euler_rad", v.clone()),
+                ("body_rates_radps", v),
+                ("joint_rad", NUM.into()),
+                ("joint_rate_radps", NUM.into()),
+            ],
+        )
+    }
+
+    pub fn segments() -> String {
+        let seg = r#"{"type":"object","properties":{"start_m":{"type":"array","items":{"type":"number"}},"end_m":{"type":"array","items":{"type":"number"}},"cluster":{"type":"integer"}}}"#;
+        object(
+            "morphoplan.SegmentsRecord",
+            &[
+                ("t_s", NUM.into()),
+                ("segments", format!(r#"{{"type":"array","items":{seg}}}"#)),
+            ],
+        )
+    }
+
+    pub fn plan() -> String {
+        let nums = r#"{"type":"array","items":{"type":"number"}}"#.to_string();
+        let v3s = format!(r#"{{"type":"array","items":{}}}"#, vec3());
+        object(
+            "morphoplan.PlanRecord",
+            &[
+                ("t_s", NUM.into()),
+                ("dt_s", NUM.into()),
+                ("position_ned_m", v3s),
+                ("yaw_rad", nums.clone()),
+                ("joint_rad", nums),
+                ("status", r#"{"type":"string"}"#.into()),
+                ("solve_time_s", NUM.into()),
+            ],
+        )
+    }
+
+    pub fn setpoint() -> String {
+        let v = vec3().to_string();
+        object(
+            "morphoplan.SetpointRecord",
+            &[
+                ("t_s", NUM.into()),
+                ("position_ned_m", v.clone()),
+                ("velocity_ned_mps", v.clone()),
+                ("acceleration_ned_mps2", v),
+                ("yaw_rad", NUM.into()),
+                ("joint_rad", NUM.into()),
+            ],
+        )
+    }
+}
