@@ -1,5 +1,7 @@
 //! The `morphoplan` command line.
 
+mod cli;
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use morphoplan::config::Config;
@@ -24,6 +26,19 @@ enum Command {
         /// The TOML file (see config/default.toml).
         file: PathBuf,
     },
+    /// Print LiDAR revolutions as CSV: revolution,angle_rad,range_m,quality (sensor frame,
+    /// radians, clockwise; valid returns only).
+    LidarDump {
+        /// rplidar:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv.
+        #[arg(long)]
+        lidar: String,
+        /// Stop after this many revolutions (default: all of a file, forever for a device).
+        #[arg(long)]
+        revolutions: Option<usize>,
+        /// Config file for [lidar] (baud, scan mode, rate); default: built-in defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -42,6 +57,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::CheckConfig { file } => {
             let cfg = Config::load(&file)?;
             println!("{}: ok\n{}", file.display(), cfg.summary());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::LidarDump {
+            lidar,
+            revolutions,
+            config,
+        } => {
+            cli::lidar_dump::run(
+                &lidar,
+                revolutions,
+                config.as_deref(),
+                &mut std::io::stdout().lock(),
+            )?;
             Ok(ExitCode::SUCCESS)
         }
     }

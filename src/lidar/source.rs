@@ -249,14 +249,12 @@ pub fn read_scan_csv(path: &std::path::Path) -> Result<Vec<Scan>, SourceError> {
         let rev = if with_rev { num(0)? as i64 } else { 0 };
         let o = usize::from(with_rev);
         let (a, r) = (num(o)?, num(o + 1)?);
-        let q = if has_q {
-            Some(
-                f[o + 2]
-                    .parse::<u8>()
-                    .map_err(|_| err(i + 1, format!("quality {:?} is not 0..255", f[o + 2])))?,
-            )
-        } else {
-            None
+        let q = match f.get(o + 2) {
+            Some(t) if !t.is_empty() => Some(
+                t.parse::<u8>()
+                    .map_err(|_| err(i + 1, format!("quality {t:?} is not 0..255")))?,
+            ),
+            _ => None,
         };
         if scans.last().map_or(true, |(k, _)| *k != rev) {
             let quality = has_q.then(Vec::new);
@@ -272,8 +270,10 @@ pub fn read_scan_csv(path: &std::path::Path) -> Result<Vec<Scan>, SourceError> {
         let s = &mut scans.last_mut().expect("pushed above").1;
         s.angles_rad.push(a);
         s.ranges_m.push(r);
-        if let (Some(qs), Some(q)) = (s.quality.as_mut(), q) {
-            qs.push(q);
+        // Quality is all or nothing per revolution: one empty field drops it.
+        match q {
+            Some(q) => s.quality.iter_mut().for_each(|qs| qs.push(q)),
+            None => s.quality = None,
         }
     }
     Ok(scans.into_iter().map(|(_, s)| s).collect())
