@@ -156,3 +156,47 @@ fn transport_reconnects_when_the_device_comes_back() {
         got.len()
     );
 }
+
+#[test]
+fn ld19_transport_delivers_revolutions_from_a_pty() {
+    use morphoplan::lidar::ld19::{Packet, POINTS};
+    use serialport::{SerialPort, TTYPort};
+    use std::io::Write;
+    // 36 packets of 12 points a turn: packet k starts at k·10°, points 0.83° apart.
+    let turn: Vec<u8> = (0..36u16)
+        .flat_map(|k| {
+            let points = std::array::from_fn(|i| (1000 + 10 * k + i as u16, 200));
+            let p = Packet {
+                speed_dps: 3600,
+                start_cdeg: k * 1000,
+                end_cdeg: k * 1000 + 11 * 83,
+                timestamp_ms: k,
+                points,
+            };
+            p.encode()
+        })
+        .collect();
+    let (mut master, slave) = TTYPort::pair().expect("pty");
+    let path = slave.name().expect("path");
+    let lidar =
+        morphoplan::lidar::ld19_serial::spawn(config(&path, ScanMode::Auto), Instant::now())
+            .expect("thread");
+    let mut got = Vec::new();
+    for _ in 0..200 {
+        let _ = master.write_all(&turn);
+        if let Ok(s) = lidar.recv_timeout(Duration::from_millis(50)) {
+            got.push(s);
+        }
+        if got.len() == 2 {
+            break;
+        }
+    }
+    lidar.stop();
+    drop(slave);
+    assert_eq!(got.len(), 2, "two revolutions");
+    for s in &got {
+        assert_eq!(s.ranges_m.len(), 36 * POINTS);
+        assert!((s.ranges_m[13] - 1.011).abs() < 1e-9, "{}", s.ranges_m[13]);
+        assert!((s.angles_rad[13].to_degrees() - 10.83).abs() < 0.01);
+    }
+}

@@ -2,6 +2,8 @@
 //! LiDAR sources every scan reader goes through (DESIGN.md §1–2).
 
 pub mod emulator;
+pub mod ld19;
+pub mod ld19_serial;
 pub mod rplidar;
 pub mod serial;
 pub mod source;

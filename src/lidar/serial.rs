@@ -91,12 +91,31 @@ impl SerialLidar {
     /// # Errors
     /// Only when the OS refuses a thread; device problems are retried, not returned.
     pub fn spawn(cfg: SerialConfig, epoch: Instant) -> std::io::Result<Self> {
+        let c = cfg.clone();
+        Self::spawn_sessions("rplidar-serial", &c, move |tx, stop, delivered| {
+            session(&cfg, epoch, tx, stop, delivered)
+        })
+    }
+
+    /// Runs `session` on a new thread until stopped, reconnecting with backoff (shared by
+    /// the RPLIDAR and LD19 transports).
+    pub(crate) fn spawn_sessions<F>(
+        name: &str,
+        cfg: &SerialConfig,
+        session: F,
+    ) -> std::io::Result<Self>
+    where
+        F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>
+            + Send
+            + 'static,
+    {
         let (tx, rx) = mpsc::sync_channel(cfg.channel_capacity.max(1));
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
+        let cfg = cfg.clone();
         let thread = std::thread::Builder::new()
-            .name("rplidar-serial".into())
-            .spawn(move || supervise(&cfg, epoch, &tx, &flag))?;
+            .name(name.into())
+            .spawn(move || supervise(&cfg, &tx, &flag, session))?;
         Ok(Self {
             rx,
             stop,
@@ -132,17 +151,20 @@ impl Drop for SerialLidar {
 }
 
 /// Sessions until stopped, with a doubling backoff between failed ones.
-fn supervise(cfg: &SerialConfig, epoch: Instant, tx: &SyncSender<Scan>, stop: &AtomicBool) {
+fn supervise<F>(cfg: &SerialConfig, tx: &SyncSender<Scan>, stop: &AtomicBool, mut session: F)
+where
+    F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>,
+{
     let mut backoff = cfg.backoff_min;
     while !stop.load(Ordering::Relaxed) {
         let mut delivered = false;
-        match session(cfg, epoch, tx, stop, &mut delivered) {
+        match session(tx, stop, &mut delivered) {
             Ok(()) => return,
             Err(e) => {
                 if delivered {
                     backoff = cfg.backoff_min;
                 }
-                warn!(path = %cfg.path, error = %e, ?backoff, "rplidar: session ended, reconnecting");
+                warn!(path = %cfg.path, error = %e, ?backoff, "lidar: session ended, reconnecting");
             }
         }
         sleep_unless_stopped(backoff, stop);
@@ -220,19 +242,24 @@ impl Link {
 }
 
 fn open(cfg: &SerialConfig) -> Result<Link, SerialError> {
-    let port = serialport::new(&cfg.path, cfg.baud)
-        .timeout(Duration::from_millis(20))
-        .open()
-        .map_err(|source| SerialError::Open {
-            path: cfg.path.clone(),
-            source,
-        })?;
+    let port = open_port(cfg)?;
     Ok(Link {
         port,
         decoder: Decoder::new(),
         events: Vec::new(),
         buf: vec![0; 4096],
     })
+}
+
+/// Opens the port with a short read timeout.
+pub(crate) fn open_port(cfg: &SerialConfig) -> Result<Box<dyn SerialPort>, SerialError> {
+    serialport::new(&cfg.path, cfg.baud)
+        .timeout(Duration::from_millis(20))
+        .open()
+        .map_err(|source| SerialError::Open {
+            path: cfg.path.clone(),
+            source,
+        })
 }
 
 fn session(
@@ -406,4 +433,26 @@ fn stream(
         }
     }
     Ok(())
+}
+
+/// Sends a revolution without blocking; false when the reader is gone. A full channel drops
+/// the revolution (the reader wants the newest, not a backlog).
+pub(crate) fn deliver(
+    tx: &SyncSender<Scan>,
+    scan: Scan,
+    delivered: &mut bool,
+    dropped: &mut u64,
+) -> bool {
+    match tx.try_send(scan) {
+        Ok(()) => *delivered = true,
+        Err(TrySendError::Full(_)) => {
+            *dropped += 1;
+            debug!(
+                dropped = *dropped,
+                "lidar: reader is behind, revolution dropped"
+            );
+        }
+        Err(TrySendError::Disconnected(_)) => return false,
+    }
+    true
 }

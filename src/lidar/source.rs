@@ -2,6 +2,8 @@
 //!
 //! * `rplidar:/dev/ttyUSB0[:baud]` — a live RPLIDAR on a serial port ([`super::serial`]);
 //!   without `:baud`, `lidar.baud` applies;
+//! * `ld19:/dev/ttyUSB0[:baud]` — a live LDROBOT LD19 / LD06 ([`super::ld19`], 230400 baud
+//!   by default);
 //! * `rplidar-capture:FILE` — raw bytes as read from the serial line, starting with a
 //!   response descriptor (stamps: revolution index / `lidar.rate_hz`);
 //! * `replay:LOG.mcap` — the scans of a flight record ([`crate::record`]);
@@ -24,7 +26,7 @@ use std::time::{Duration, Instant};
 /// Why a source string or its stream failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("bad LiDAR source {input:?}: {reason} (expected rplidar:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv)")]
+    #[error("bad LiDAR source {input:?}: {reason} (expected rplidar:/dev/ttyUSB0[:baud], ld19:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv)")]
     Parse { input: String, reason: String },
     #[error("{path}: {source}")]
     Io {
@@ -51,7 +53,15 @@ pub enum SourceError {
 /// A parsed source string.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LidarSource {
-    Rplidar { path: String, baud: Option<u32> },
+    Rplidar {
+        path: String,
+        baud: Option<u32>,
+    },
+    /// LDROBOT LD19 / LD06; default 230400 baud.
+    Ld19 {
+        path: String,
+        baud: Option<u32>,
+    },
     RplidarCapture(PathBuf),
     Replay(PathBuf),
     Csv(PathBuf),
@@ -70,7 +80,12 @@ impl FromStr for LidarSource {
             return Err(bad("empty path"));
         }
         match scheme {
-            "rplidar" => parse_rplidar(rest).map_err(|r| bad(&r)),
+            "rplidar" => parse_serial(rest)
+                .map(|(path, baud)| Self::Rplidar { path, baud })
+                .map_err(|r| bad(&r)),
+            "ld19" => parse_serial(rest)
+                .map(|(path, baud)| Self::Ld19 { path, baud })
+                .map_err(|r| bad(&r)),
             "rplidar-capture" => Ok(Self::RplidarCapture(rest.into())),
             "replay" => Ok(Self::Replay(rest.into())),
             "csv" => Ok(Self::Csv(rest.into())),
@@ -79,7 +94,7 @@ impl FromStr for LidarSource {
     }
 }
 
-fn parse_rplidar(rest: &str) -> Result<LidarSource, String> {
+fn parse_serial(rest: &str) -> Result<(String, Option<u32>), String> {
     let (path, baud) = match rest.rsplit_once(':') {
         Some((p, b)) if !b.is_empty() && b.bytes().all(|c| c.is_ascii_digit()) => {
             let baud: u32 = b
@@ -95,10 +110,7 @@ fn parse_rplidar(rest: &str) -> Result<LidarSource, String> {
     if path.is_empty() {
         return Err("empty device path".into());
     }
-    Ok(LidarSource::Rplidar {
-        path: path.to_string(),
-        baud,
-    })
+    Ok((path.to_string(), baud))
 }
 
 /// A stream of revolutions.
@@ -144,6 +156,19 @@ impl LidarSource {
                     path: path.into(),
                     source,
                 })?;
+                Ok(ScanStream::Live {
+                    lidar,
+                    path: path.clone(),
+                    wait: Duration::from_secs(10),
+                })
+            }
+            LidarSource::Ld19 { path, baud } => {
+                let sc = SerialConfig::new(path, baud.unwrap_or(super::ld19::BAUD), cfg.scan_mode);
+                let lidar =
+                    super::ld19_serial::spawn(sc, epoch).map_err(|source| SourceError::Io {
+                        path: path.into(),
+                        source,
+                    })?;
                 Ok(ScanStream::Live {
                     lidar,
                     path: path.clone(),

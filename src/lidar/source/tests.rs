@@ -23,6 +23,13 @@ fn parses_every_scheme() {
     );
     assert_eq!(p("replay:f.mcap"), LidarSource::Replay("f.mcap".into()));
     assert_eq!(p("csv:s.csv"), LidarSource::Csv("s.csv".into()));
+    assert_eq!(
+        p("ld19:/dev/ttyS1"),
+        LidarSource::Ld19 {
+            path: "/dev/ttyS1".into(),
+            baud: None
+        }
+    );
 }
 
 #[test]
