@@ -281,10 +281,12 @@ proptest! {
     }
 
     #[test]
-    fn corrupted_capsule_is_dropped_and_the_stream_resyncs(at in 7usize..1000, flip in 1u8..=255,
+    fn corrupted_capsule_is_dropped_and_the_stream_resyncs(at in 8usize..1000, flip in 1u8..=255,
                                                            junk in prop::collection::vec(any::<u8>(), 0..50),
                                                            dense in any::<bool>()) {
         let (bytes, expect) = capsule_stream(dense, 640, 2);
+        // Damage from byte 7 on: the capsules (a damaged descriptor leaves the stream's type
+        // unknown; the transport restarts the scan when no revolution comes).
         let mut bad = bytes[..at].to_vec();
         bad[at - 1] ^= flip;
         bad.extend(&junk);

@@ -33,21 +33,16 @@ fn session(
     let mut decoder = Ld19Decoder::new();
     let mut asm = RevolutionAssembler::new();
     let (mut buf, mut nodes) = (vec![0u8; 4096], Vec::new());
-    let (mut last_byte, mut dropped) = (Instant::now(), 0u64);
+    let (mut last_revolution, mut dropped) = (Instant::now(), 0u64);
     while !stop.load(Ordering::Relaxed) {
+        if last_revolution.elapsed() > cfg.stall_timeout {
+            return Err(SerialError::Stalled(cfg.stall_timeout));
+        }
+        nodes.clear();
         match port.read(&mut buf) {
             Ok(0) => return Err(SerialError::Io(std::io::ErrorKind::UnexpectedEof.into())),
-            Ok(n) => {
-                last_byte = Instant::now();
-                nodes.clear();
-                decoder.feed(&buf[..n], &mut nodes);
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {
-                if last_byte.elapsed() > cfg.stall_timeout {
-                    return Err(SerialError::Stalled(cfg.stall_timeout));
-                }
-                continue;
-            }
+            Ok(n) => decoder.feed(&buf[..n], &mut nodes),
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
             Err(e) => return Err(e.into()),
         }
         let now_s = epoch.elapsed().as_secs_f64();

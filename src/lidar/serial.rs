@@ -35,7 +35,7 @@ pub enum SerialError {
     NoAnswer(&'static str),
     #[error("the device reports health error code {0:#06x}")]
     Unhealthy(u16),
-    #[error("no measurement bytes for {0:?}")]
+    #[error("no revolution for {0:?}")]
     Stalled(Duration),
 }
 
@@ -50,7 +50,8 @@ pub struct SerialConfig {
     pub motor_pwm: u16,
     /// How long to wait for a single response.
     pub answer_timeout: Duration,
-    /// A scan that delivers no byte for this long is restarted.
+    /// A scan that delivers no revolution for this long is restarted (covers a silent line
+    /// and a stream that cannot be decoded). Default 3 s: motors take ~1 s to spin up.
     pub stall_timeout: Duration,
     /// First and longest wait before reconnecting.
     pub backoff_min: Duration,
@@ -68,7 +69,7 @@ impl SerialConfig {
             scan_mode,
             motor_pwm: 660,
             answer_timeout: Duration::from_millis(1000),
-            stall_timeout: Duration::from_secs(2),
+            stall_timeout: Duration::from_secs(3),
             backoff_min: Duration::from_millis(100),
             backoff_max: Duration::from_secs(5),
             channel_capacity: 16,
@@ -408,12 +409,11 @@ fn stream(
     delivered: &mut bool,
 ) -> Result<(), SerialError> {
     let mut asm = RevolutionAssembler::new();
-    let mut last_byte = Instant::now();
+    let mut last_revolution = Instant::now();
     let mut dropped = 0u64;
     while !stop.load(Ordering::Relaxed) {
-        if link.pump()? > 0 {
-            last_byte = Instant::now();
-        } else if last_byte.elapsed() > cfg.stall_timeout {
+        link.pump()?;
+        if last_revolution.elapsed() > cfg.stall_timeout {
             return Err(SerialError::Stalled(cfg.stall_timeout));
         }
         let now_s = epoch.elapsed().as_secs_f64();
