@@ -50,6 +50,7 @@ fn session(
             let Some(scan) = asm.push(n, now_s) else {
                 continue;
             };
+            last_revolution = Instant::now();
             if !deliver(tx, scan, delivered, &mut dropped) {
                 return Ok(());
             }

@@ -422,13 +422,9 @@ fn stream(
             let Some(scan) = asm.push(&n, now_s) else {
                 continue;
             };
-            match tx.try_send(scan) {
-                Ok(()) => *delivered = true,
-                Err(TrySendError::Full(_)) => {
-                    dropped += 1;
-                    debug!(dropped, "rplidar: reader is behind, revolution dropped");
-                }
-                Err(TrySendError::Disconnected(_)) => return Ok(()),
+            last_revolution = Instant::now();
+            if !deliver(tx, scan, delivered, &mut dropped) {
+                return Ok(());
             }
         }
     }
