@@ -200,3 +200,32 @@ fn ld19_transport_delivers_revolutions_from_a_pty() {
         assert!((s.angles_rad[13].to_degrees() - 10.83).abs() < 0.01);
     }
 }
+
+#[test]
+fn a_scan_without_revolutions_is_restarted() {
+    // GIVEN a device that answers but streams nothing (no revolution queued yet)
+    let emu = PtyEmulator::spawn(EmulatorConfig::default(), &[], 4.0).expect("pty");
+    let mut cfg = config(emu.path(), ScanMode::Standard);
+    cfg.stall_timeout = Duration::from_millis(100);
+    let lidar = SerialLidar::spawn(cfg, Instant::now()).expect("thread");
+    // 3 s of nothing: ~30 stall periods, so at least one restart even on a loaded machine.
+    assert!(
+        lidar.recv_timeout(Duration::from_secs(3)).is_err(),
+        "nothing to deliver yet"
+    );
+    // WHEN revolutions start coming THEN the restarted scan delivers them
+    let want = room(300, 0.1);
+    emu.push_revolution(want.clone());
+    let got = receive_until(&lidar, &want, 6);
+    lidar.stop();
+    let log = emu.stop().expect("emulator");
+    assert!(got.iter().any(|s| same(s, &want)));
+    let scans = log
+        .iter()
+        .filter(|r| matches!(r, morphoplan::lidar::rplidar::Request::Scan))
+        .count();
+    assert!(
+        scans >= 2,
+        "the stalled scan was restarted ({scans} SCAN requests)"
+    );
+}
