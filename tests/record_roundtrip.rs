@@ -239,3 +239,25 @@ fn independent_mcap_reader_opens_the_record() {
     assert!(text.contains("metadata,config,toml"), "{text}");
     let _ = std::fs::remove_file(path);
 }
+
+#[test]
+fn replay_source_gives_back_the_recorded_scans_exactly() {
+    use morphoplan::lidar::source::LidarSource;
+    let path = record_file("replay.mcap");
+    let src: LidarSource = format!("replay:{}", path.display())
+        .parse()
+        .expect("source");
+    let mut stream = src
+        .open(&Config::default().lidar, std::time::Instant::now())
+        .expect("open");
+    let mut got = Vec::new();
+    while let Some(s) = stream.next_scan().expect("scan") {
+        got.push(s);
+    }
+    let _ = std::fs::remove_file(path);
+    let want: Vec<Scan> = (0..20).map(scan).collect();
+    assert_eq!(
+        got, want,
+        "bit-identical, so perception on replay sees what it saw in flight"
+    );
+}
