@@ -10,10 +10,12 @@
 pub mod config;
 pub mod cost;
 pub mod geom;
+pub mod lidar;
 pub mod link;
 pub mod model;
 pub mod mpc;
 pub mod perception;
 pub mod plot;
+pub mod record;
 pub mod reference;
 pub mod sim;

@@ -104,6 +104,19 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Print LiDAR revolutions as CSV: revolution,angle_rad,range_m,quality (sensor frame,
+    /// radians, clockwise; valid returns only).
+    LidarDump {
+        /// rplidar:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv.
+        #[arg(long)]
+        lidar: String,
+        /// Stop after this many revolutions (default: all of a file, forever for a device).
+        #[arg(long)]
+        revolutions: Option<usize>,
+        /// Config file for [lidar] (baud, scan mode, rate); default: built-in defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 /// Prints a result to stdout; a closed pipe (`| head`) is not an error.
@@ -208,6 +221,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 pose.as_deref(),
                 config.as_deref(),
             )?)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::LidarDump {
+            lidar,
+            revolutions,
+            config,
+        } => {
+            cli::lidar_dump::run(
+                &lidar,
+                revolutions,
+                config.as_deref(),
+                &mut std::io::stdout().lock(),
+            )?;
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -1,6 +1,7 @@
 //! The bodies of the CLI's subcommands; `main.rs` only parses arguments and dispatches.
 
 pub mod costmap;
+pub mod lidar_dump;
 pub mod plan;
 pub mod segments;
 pub mod sim;

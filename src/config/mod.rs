@@ -219,4 +219,21 @@ mod tests {
             "{e}"
         );
     }
+
+    #[test]
+    fn lidar_scan_mode_and_baud_are_checked() {
+        let cfg = Config::from_toml_str("[lidar]\nscan_mode = \"dense\"\n", Path::new("f.toml"));
+        assert_eq!(cfg.unwrap().lidar.scan_mode, ScanMode::Dense);
+        let e = Config::from_toml_str("[lidar]\nscan_mode = \"turbo\"\n", Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lidar.scan_mode: unknown variant `turbo`"),
+            "{e}"
+        );
+        let e = Config::from_toml_str("[lidar]\nbaud = 1200\n", Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lidar.baud = 1200"), "{e}");
+    }
 }

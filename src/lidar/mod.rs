@@ -1,0 +1,9 @@
+//! LiDAR input: the RPLIDAR protocol, its device emulator, the serial transport and the
+//! LiDAR sources every scan reader goes through (DESIGN.md §1–2).
+
+pub mod emulator;
+pub mod ld19;
+pub mod ld19_serial;
+pub mod rplidar;
+pub mod serial;
+pub mod source;

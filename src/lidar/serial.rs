@@ -1,0 +1,214 @@
+//! The RPLIDAR serial transport: one std thread per device, revolutions over a channel.
+//!
+//! Each session opens the port, stops any running scan, asks GET_INFO and GET_HEALTH,
+//! picks the scan mode (`lidar.scan_mode`; `auto` asks GET_LIDAR_CONF for the typical mode
+//! on firmware ≥ 1.24), starts the motor (DTR low on A1; PWM through the accessory board on
+//! A2/A3 when GET_ACC_BOARD_FLAG says so) and the scan, then decodes until told to stop.
+//! When the device disappears, stalls or reports an error the session ends, is logged, and
+//! a new one starts after a doubling backoff.
+
+mod session;
+
+use crate::config::ScanMode;
+use crate::perception::Scan;
+use serialport::SerialPort;
+use session::session;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use tracing::{debug, warn};
+
+/// Why a session with the device ended.
+#[derive(Debug, thiserror::Error)]
+pub enum SerialError {
+    #[error("cannot open {path}: {source}")]
+    Open {
+        path: String,
+        #[source]
+        source: serialport::Error,
+    },
+    #[error("serial I/O: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("the device did not answer {0} in time")]
+    NoAnswer(&'static str),
+    #[error("the device reports health error code {0:#06x}")]
+    Unhealthy(u16),
+    #[error("no revolution for {0:?}")]
+    Stalled(Duration),
+}
+
+/// How to reach and drive the device.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialConfig {
+    pub path: String,
+    /// Line rate, bit/s.
+    pub baud: u32,
+    pub scan_mode: ScanMode,
+    /// PWM duty for A2/A3 accessory boards, 0..=1023 (Slamtec's default 660).
+    pub motor_pwm: u16,
+    /// How long to wait for a single response.
+    pub answer_timeout: Duration,
+    /// A scan that delivers no revolution for this long is restarted (covers a silent line
+    /// and a stream that cannot be decoded). Default 3 s: motors take ~1 s to spin up.
+    pub stall_timeout: Duration,
+    /// First and longest wait before reconnecting.
+    pub backoff_min: Duration,
+    pub backoff_max: Duration,
+    /// Revolutions buffered for a slow reader; the oldest are not kept beyond this (newer
+    /// revolutions are dropped and counted while it is full).
+    pub channel_capacity: usize,
+}
+
+impl SerialConfig {
+    pub fn new(path: &str, baud: u32, scan_mode: ScanMode) -> Self {
+        Self {
+            path: path.to_string(),
+            baud,
+            scan_mode,
+            motor_pwm: 660,
+            answer_timeout: Duration::from_millis(1000),
+            stall_timeout: Duration::from_secs(3),
+            backoff_min: Duration::from_millis(100),
+            backoff_max: Duration::from_secs(5),
+            channel_capacity: 16,
+        }
+    }
+}
+
+/// A running transport: revolutions arrive on [`SerialLidar::recv_timeout`]; stop it with
+/// [`SerialLidar::stop`] (dropping it stops it too).
+pub struct SerialLidar {
+    rx: Receiver<Scan>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl SerialLidar {
+    /// Starts the device thread. Revolution stamps are seconds since `epoch` at the
+    /// receipt of each revolution's first node (monotonic).
+    ///
+    /// # Errors
+    /// Only when the OS refuses a thread; device problems are retried, not returned.
+    pub fn spawn(cfg: SerialConfig, epoch: Instant) -> std::io::Result<Self> {
+        let c = cfg.clone();
+        Self::spawn_sessions("rplidar-serial", &c, move |tx, stop, delivered| {
+            session(&cfg, epoch, tx, stop, delivered)
+        })
+    }
+
+    /// Runs `session` on a new thread until stopped, reconnecting with backoff (shared by
+    /// the RPLIDAR and LD19 transports).
+    pub(crate) fn spawn_sessions<F>(
+        name: &str,
+        cfg: &SerialConfig,
+        session: F,
+    ) -> std::io::Result<Self>
+    where
+        F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>
+            + Send
+            + 'static,
+    {
+        let (tx, rx) = mpsc::sync_channel(cfg.channel_capacity.max(1));
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let cfg = cfg.clone();
+        let thread = std::thread::Builder::new()
+            .name(name.into())
+            .spawn(move || supervise(&cfg, &tx, &flag, session))?;
+        Ok(Self {
+            rx,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// The next revolution, waiting at most `timeout`.
+    ///
+    /// # Errors
+    /// `Timeout` when none came, `Disconnected` after the thread ended.
+    pub fn recv_timeout(&self, timeout: Duration) -> Result<Scan, RecvTimeoutError> {
+        self.rx.recv_timeout(timeout)
+    }
+
+    /// Stops the scan and the motor and joins the thread.
+    pub fn stop(mut self) {
+        self.halt();
+    }
+
+    fn halt(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for SerialLidar {
+    fn drop(&mut self) {
+        self.halt();
+    }
+}
+
+/// Sessions until stopped, with a doubling backoff between failed ones.
+fn supervise<F>(cfg: &SerialConfig, tx: &SyncSender<Scan>, stop: &AtomicBool, mut session: F)
+where
+    F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>,
+{
+    let mut backoff = cfg.backoff_min;
+    while !stop.load(Ordering::Relaxed) {
+        let mut delivered = false;
+        match session(tx, stop, &mut delivered) {
+            Ok(()) => return,
+            Err(e) => {
+                if delivered {
+                    backoff = cfg.backoff_min;
+                }
+                warn!(path = %cfg.path, error = %e, ?backoff, "lidar: session ended, reconnecting");
+            }
+        }
+        sleep_unless_stopped(backoff, stop);
+        backoff = (backoff * 2).min(cfg.backoff_max);
+    }
+}
+
+fn sleep_unless_stopped(d: Duration, stop: &AtomicBool) {
+    let until = Instant::now() + d;
+    while !stop.load(Ordering::Relaxed) && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(10).min(d));
+    }
+}
+
+/// Opens the port with a short read timeout.
+pub(crate) fn open_port(cfg: &SerialConfig) -> Result<Box<dyn SerialPort>, SerialError> {
+    serialport::new(&cfg.path, cfg.baud)
+        .timeout(Duration::from_millis(20))
+        .open()
+        .map_err(|source| SerialError::Open {
+            path: cfg.path.clone(),
+            source,
+        })
+}
+
+/// Sends a revolution without blocking; false when the reader is gone. A full channel drops
+/// the revolution (the reader wants the newest, not a backlog).
+pub(crate) fn deliver(
+    tx: &SyncSender<Scan>,
+    scan: Scan,
+    delivered: &mut bool,
+    dropped: &mut u64,
+) -> bool {
+    match tx.try_send(scan) {
+        Ok(()) => *delivered = true,
+        Err(TrySendError::Full(_)) => {
+            *dropped += 1;
+            debug!(
+                dropped = *dropped,
+                "lidar: reader is behind, revolution dropped"
+            );
+        }
+        Err(TrySendError::Disconnected(_)) => return false,
+    }
+    true
+}
