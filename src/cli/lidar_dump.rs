@@ -31,7 +31,7 @@ pub fn run(
         .with_context(|| format!("opening {source}"))?;
     writeln!(out, "revolution,angle_rad,range_m,quality")?;
     let mut k = 0;
-    while revolutions.map_or(true, |n| k < n) {
+    while revolutions.is_none_or(|n| k < n) {
         let Some(scan) = stream.next_scan()? else {
             break;
         };
