@@ -355,6 +355,13 @@ pub struct ReferenceConfig {
     /// node at least this far away, and held where none is (DESIGN.md §7 holds it below
     /// 5 cm/s; a baseline also ignores millimetre wiggles), m. Default 0.15; > 0.
     pub yaw_baseline_m: f64,
+    /// The travel axis sets the yaw reference only near obstacles: fully within half this
+    /// distance of a segment, blended out to the path direction at this distance, m.
+    /// Default 1.0; > 0.
+    pub yaw_travel_radius_m: f64,
+    /// How fast a node's yaw reference may change from one cycle to the next, rad/s.
+    /// Default 0.5; > 0.
+    pub yaw_ref_rate_radps: f64,
     /// d_min: safety distance kept between the vehicle and an obstacle, m. Default 0.16
     /// (Table II); ≥ 0.
     pub d_min_m: f64,
@@ -371,6 +378,8 @@ impl Default for ReferenceConfig {
             speed_horizontal_mps: 0.2,
             speed_vertical_mps: 0.5,
             yaw_baseline_m: 0.15,
+            yaw_travel_radius_m: 1.0,
+            yaw_ref_rate_radps: 0.5,
             d_min_m: 0.16,
             joint_ray_length_m: 0.5,
             fold_lookahead_s: 1.0,
@@ -384,6 +393,8 @@ impl ReferenceConfig {
         c.positive("speed_horizontal_mps", self.speed_horizontal_mps);
         c.positive("speed_vertical_mps", self.speed_vertical_mps);
         c.positive("yaw_baseline_m", self.yaw_baseline_m);
+        c.positive("yaw_travel_radius_m", self.yaw_travel_radius_m);
+        c.positive("yaw_ref_rate_radps", self.yaw_ref_rate_radps);
         c.non_negative("d_min_m", self.d_min_m);
         c.positive("joint_ray_length_m", self.joint_ray_length_m);
         c.non_negative("fold_lookahead_s", self.fold_lookahead_s);
@@ -598,13 +609,31 @@ impl SimConfig {
     }
 }
 
-/// `[link]`: the MAVLink connection to PX4. Its keys arrive with the MAVLink issue.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// `[link]`: setpoints to the low-level follower (PX4, or the simulator's). The MAVLink
+/// transport keys arrive with the MAVLink issue.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct LinkConfig {}
+pub struct LinkConfig {
+    /// The setpoint streamed at time t is the plan at t + this lead, s. Each plan starts at the
+    /// measured state, so its first tenth of a second is fixed by the current attitude; a
+    /// setpoint without lead only continues the current motion and the follower never sees
+    /// the change the plan intends before the next replan (measured: the closed loop drifted
+    /// 6 m off a straight line in open_field). Default 0.2; [0, 1].
+    pub setpoint_lead_s: f64,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        Self {
+            setpoint_lead_s: 0.2,
+        }
+    }
+}
 
 impl LinkConfig {
-    pub(super) fn validate(&self, _out: &mut Vec<Violation>) {}
+    pub(super) fn validate(&self, out: &mut Vec<Violation>) {
+        Checker::new("link", out).within("setpoint_lead_s", self.setpoint_lead_s, 0.0, 1.0);
+    }
 }
 
 /// `[safety]`: fallbacks when planning fails.

@@ -165,6 +165,7 @@ impl Planner {
 
     /// Forgets the previous plan: the next step is a cold start.
     pub fn reset(&mut self) {
+        self.refs.reset();
         self.have_plan = false;
         self.failures = 0;
     }
@@ -198,6 +199,7 @@ impl Planner {
             &input.state,
             guess,
             input.segments,
+            input.time_s,
             self.ocp.n + 1,
             &mut self.stage_refs,
         );

@@ -47,6 +47,9 @@ pub struct ReferenceBuilder {
     dt_s: f64,
     plan_ne: Vec<[f64; 2]>,
     scratch: Vec<f64>,
+    /// Last cycle's yaw references and the time of node 0, for the per-cycle rate limit.
+    prev_yaw: Vec<f64>,
+    prev_time_s: Option<f64>,
 }
 
 impl ReferenceBuilder {
@@ -57,7 +60,14 @@ impl ReferenceBuilder {
             dt_s,
             plan_ne: Vec::new(),
             scratch: Vec::new(),
+            prev_yaw: Vec::new(),
+            prev_time_s: None,
         }
+    }
+
+    /// Forgets the previous cycle (the next build is a cold start for the yaw rate limit).
+    pub fn reset(&mut self) {
+        self.prev_time_s = None;
     }
 
     pub fn speeds(&self) -> Speeds {
@@ -65,6 +75,68 @@ impl ReferenceBuilder {
             horizontal_mps: self.cfg.speed_horizontal_mps,
             vertical_mps: self.cfg.speed_vertical_mps,
         }
+    }
+
+    /// Yaw references into `self.scratch`: the travel axis of the warm start near obstacles, the
+    /// path axis in open space (cold start: the path axis everywhere), rate-limited per cycle.
+    fn yaw_refs(
+        &mut self,
+        x0: &State,
+        guess: Option<&[State]>,
+        segments: &[Segment],
+        time_s: f64,
+        nodes: usize,
+        out: &[StageRef],
+    ) {
+        self.scratch.resize(nodes, 0.0);
+        self.plan_ne.clear();
+        let dirs: Vec<f64> = out.iter().map(|r| r.path_dir_rad).collect();
+        match guess.filter(|g| g.len() >= nodes) {
+            Some(g) => {
+                self.plan_ne
+                    .extend(g[..nodes].iter().map(|x| [x[ix::PN], x[ix::PE]]));
+                yaw::travel_axis(
+                    &self.plan_ne,
+                    self.cfg.yaw_baseline_m,
+                    x0[ix::YAW],
+                    &mut self.scratch,
+                );
+                let dist: Vec<f64> = self
+                    .plan_ne
+                    .iter()
+                    .map(|p| nearest_segment_m(*p, segments))
+                    .collect();
+                yaw::blend_near_obstacles(
+                    &mut self.scratch,
+                    &dirs,
+                    &dist,
+                    self.cfg.yaw_travel_radius_m,
+                );
+            }
+            None => {
+                self.plan_ne
+                    .extend(out.iter().map(|r| [r.p_ned_m[0], r.p_ned_m[1]]));
+                yaw::along_path(&dirs, x0[ix::YAW], &mut self.scratch);
+                self.prev_time_s = None;
+            }
+        }
+        if let Some(t_prev) = self.prev_time_s {
+            let shift = ((time_s - t_prev) / self.dt_s).round().max(0.0) as usize;
+            if shift < self.prev_yaw.len() {
+                let last = *self.prev_yaw.last().unwrap_or(&x0[ix::YAW]);
+                let prev: Vec<f64> = (0..nodes)
+                    .map(|k| self.prev_yaw.get(k + shift).copied().unwrap_or(last))
+                    .collect();
+                yaw::rate_limit(
+                    &mut self.scratch,
+                    &prev,
+                    self.cfg.yaw_ref_rate_radps * self.dt_s,
+                );
+            }
+        }
+        self.prev_yaw.clear();
+        self.prev_yaw.extend_from_slice(&self.scratch);
+        self.prev_time_s = Some(time_s);
     }
 
     /// Fills `out` with `nodes` references. `guess` is the warm start (the previous plan shifted
@@ -75,6 +147,7 @@ impl ReferenceBuilder {
         x0: &State,
         guess: Option<&[State]>,
         segments: &[Segment],
+        time_s: f64,
         nodes: usize,
         out: &mut Vec<StageRef>,
     ) {
@@ -90,23 +163,7 @@ impl ReferenceBuilder {
                 at_goal: s.at_goal,
             });
         }
-        self.scratch.resize(nodes, 0.0);
-        match guess.filter(|g| g.len() >= nodes) {
-            Some(g) => {
-                self.plan_ne.clear();
-                self.plan_ne
-                    .extend(g[..nodes].iter().map(|x| [x[ix::PN], x[ix::PE]]));
-                let baseline = self.cfg.yaw_baseline_m;
-                yaw::travel_axis(&self.plan_ne, baseline, x0[ix::YAW], &mut self.scratch);
-            }
-            None => {
-                self.plan_ne.clear();
-                self.plan_ne
-                    .extend(out.iter().map(|r| [r.p_ned_m[0], r.p_ned_m[1]]));
-                let dirs: Vec<f64> = out.iter().map(|r| r.path_dir_rad).collect();
-                yaw::along_path(&dirs, x0[ix::YAW], &mut self.scratch);
-            }
-        }
+        self.yaw_refs(x0, guess, segments, time_s, nodes, out);
         // Rays are cast from the guess's nodes at their yaws (the reference's on a cold start).
         let ray_yaws: Vec<f64> = match guess.filter(|g| g.len() >= nodes) {
             Some(g) => g[..nodes].iter().map(|x| x[ix::YAW]).collect(),
@@ -131,6 +188,14 @@ impl ReferenceBuilder {
             r.alpha_rad = *a;
         }
     }
+}
+
+/// Distance from `p` to the nearest segment, m (∞ with none).
+fn nearest_segment_m(p: [f64; 2], segments: &[Segment]) -> f64 {
+    segments
+        .iter()
+        .map(|s| crate::geom::point_segment_distance(p, s.start_m, s.end_m))
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
@@ -176,7 +241,7 @@ mod tests {
         let path = Path::new(&[[-1.5, 0.0, 1.2], [3.0, 0.0, 1.2]], b.speeds()).unwrap();
         let x0 = hover_state([face_minus(0.5), 0.0, -1.2], 0.0);
         let mut out = Vec::new();
-        b.build(&path, &x0, None, &window(), 26, &mut out);
+        b.build(&path, &x0, None, &window(), 0.0, 26, &mut out);
         // THEN nodes whose vehicle (±0.308 m along x) overlaps the slot ask for a full fold…
         let slot_nodes: Vec<usize> = (0..26)
             .filter(|&k| out[k].p_ned_m[0] + 0.308 >= 1.273)
@@ -198,7 +263,7 @@ mod tests {
         assert!(out.iter().all(|r| r.yaw_rad.abs() < 1e-12));
         // GIVEN the vehicle 0.75 m before the slot THEN the nodes > 1 s before it stay unfolded
         let x0 = hover_state([face_minus(0.75), 0.0, -1.2], 0.0);
-        b.build(&path, &x0, None, &window(), 26, &mut out);
+        b.build(&path, &x0, None, &window(), 0.0, 26, &mut out);
         assert_eq!(out[0].alpha_rad, 0.0);
         assert!(out[25].alpha_rad > 1.5);
     }

@@ -46,6 +46,39 @@ pub fn travel_axis(plan_ne_m: &[[f64; 2]], baseline_m: f64, current_yaw_rad: f64
     }
 }
 
+/// Near obstacles only: node j keeps the travel axis `travel[j]` when an obstacle segment lies
+/// within `radius_m / 2` of the planned position, the reference path's axis `path_dir[j]` when
+/// none lies within `radius_m`, and a linear blend between.
+///
+/// Deviation from DESIGN.md §7, measured in closed loop on open_field: the rotors are tilted
+/// (δ = 25°), so a yaw manoeuvre needs differential thrust that also rolls and pitches the
+/// vehicle and curves its path; the travel axis of that curved plan exaggerates the curve the
+/// next cycle, and with the lateral weight nearly free (w_h = 0.026) the loop gain exceeded one:
+/// plans swung 0.4 m sideways and the yaw reference wound past ±3 rad in 2 s. In open space
+/// nothing needs the travel axis; near obstacles it aligns the footprint with a diagonal gap.
+pub fn blend_near_obstacles(
+    travel: &mut [f64],
+    path_dir: &[f64],
+    obstacle_dist_m: &[f64],
+    radius_m: f64,
+) {
+    for ((t, &d), &dist) in travel.iter_mut().zip(path_dir).zip(obstacle_dist_m) {
+        let w = ((radius_m - dist) / (0.5 * radius_m)).clamp(0.0, 1.0);
+        let base = axis_near(d, *t);
+        *t = base + w * (*t - base);
+    }
+}
+
+/// Limits how far each node's yaw reference may move from the previous cycle's reference for
+/// the same node (`prev`, already shifted to this cycle's stages) to `max_step_rad`: a damper
+/// on the loop plan → reference → plan.
+pub fn rate_limit(refs: &mut [f64], prev: &[f64], max_step_rad: f64) {
+    for (r, &p) in refs.iter_mut().zip(prev) {
+        let v = unwrap_near(*r, p);
+        *r = p + (v - p).clamp(-max_step_rad, max_step_rad);
+    }
+}
+
 /// Yaw references along the reference path's direction (a cold start, no previous plan),
 /// continuous from the current yaw and as travel axes.
 pub fn along_path(dirs_rad: &[f64], current_yaw_rad: f64, out: &mut [f64]) {
@@ -98,6 +131,26 @@ mod tests {
         travel_axis(&plan, 0.15, 0.0, &mut out);
         // THEN every node's axis is within 0.03 rad of north (atan2(0.004, 0.15))
         assert!(out.iter().all(|y| y.abs() < 0.03), "{out:?}");
+    }
+
+    #[test]
+    fn blend_takes_the_path_axis_in_open_space_and_the_travel_axis_near_obstacles() {
+        let mut t = [1.0, 1.0, 1.0];
+        blend_near_obstacles(&mut t, &[0.0, 0.0, 0.0], &[5.0, 0.75, 0.2], 1.0);
+        assert!(
+            t[0].abs() < 1e-12 && (t[1] - 0.5).abs() < 1e-12 && (t[2] - 1.0).abs() < 1e-12,
+            "{t:?}"
+        );
+    }
+
+    #[test]
+    fn rate_limit_bounds_the_change_per_cycle() {
+        let mut r = [1.0, -0.5, TAU + 0.02];
+        rate_limit(&mut r, &[0.0, 0.0, 0.0], 0.1);
+        assert!(
+            (r[0] - 0.1).abs() < 1e-12 && (r[1] + 0.1).abs() < 1e-12 && (r[2] - 0.02).abs() < 1e-12,
+            "{r:?}"
+        );
     }
 
     #[test]

@@ -113,6 +113,7 @@ pub fn run(
     let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
     let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
     let wps = &world.reference.waypoints_m;
+    let lead = cfg.link.setpoint_lead_s;
     let goal = world.goal.position_m;
     let steps = (world.duration_s / dt).ceil() as usize;
     let mut st = Stats {
@@ -163,7 +164,7 @@ pub fn run(
                 plan = Some(o.plan.clone());
             }
             if let Some(p) = &plan {
-                sp = setpoint::sample(p, t);
+                sp = setpoint::sample(p, t + lead);
             }
             observer(&CycleEvent {
                 t_s: t,
@@ -175,7 +176,7 @@ pub fn run(
             });
         }
         if let Some(p) = &plan {
-            sp = setpoint::sample(p, t);
+            sp = setpoint::sample(p, t + lead);
         }
         if t + 1e-12 >= next_fol {
             u_cmd = follower.update(&x, &sp, fol_dt);
