@@ -13,7 +13,7 @@ use super::Clock;
 use crate::config::Config;
 use crate::model::{hover_input, ix, Input, State, VehicleParams, NU, NX};
 use crate::perception::Segment;
-use crate::reference::{Path, ReferenceBuilder, StageRef};
+use crate::reference::{Cycle, Path, ReferenceBuilder, StageRef};
 
 /// What the planner is given each cycle.
 pub struct PlannerInput<'a> {
@@ -194,15 +194,15 @@ impl Planner {
         self.guess_u.copy_from_slice(&self.u);
         let path = &self.path.as_ref().expect("set by update_path").1;
         let guess = warm.then_some(&self.x[..]);
-        self.refs.build(
+        let cycle = Cycle {
             path,
-            &input.state,
+            x0: &input.state,
             guess,
-            input.segments,
-            input.time_s,
-            self.ocp.n + 1,
-            &mut self.stage_refs,
-        );
+            segments: input.segments,
+            time_s: input.time_s,
+        };
+        self.refs
+            .build(&cycle, self.ocp.n + 1, &mut self.stage_refs);
         self.ocp.obstacle.set_segments(input.segments);
         let t_ref = input.clock.now_s();
         let deadline = t_start + self.budget_s;

@@ -39,6 +39,19 @@ pub struct StageRef {
     pub at_goal: bool,
 }
 
+/// What one cycle's references are built from.
+pub struct Cycle<'a> {
+    pub path: &'a Path,
+    /// The measured state.
+    pub x0: &'a State,
+    /// The warm start (the previous plan shifted, states 0..nodes), or None on a cold start.
+    pub guess: Option<&'a [State]>,
+    /// Obstacle segments, world frame.
+    pub segments: &'a [Segment],
+    /// Time of the state, s.
+    pub time_s: f64,
+}
+
 /// Builds the N + 1 stage references each cycle; buffers are reused.
 #[derive(Debug, Clone)]
 pub struct ReferenceBuilder {
@@ -139,18 +152,9 @@ impl ReferenceBuilder {
         self.prev_time_s = Some(time_s);
     }
 
-    /// Fills `out` with `nodes` references. `guess` is the warm start (the previous plan shifted
-    /// one stage, states 0..nodes) or None on a cold start.
-    pub fn build(
-        &mut self,
-        path: &Path,
-        x0: &State,
-        guess: Option<&[State]>,
-        segments: &[Segment],
-        time_s: f64,
-        nodes: usize,
-        out: &mut Vec<StageRef>,
-    ) {
+    /// Fills `out` with `nodes` references for the cycle `c`.
+    pub fn build(&mut self, c: &Cycle, nodes: usize, out: &mut Vec<StageRef>) {
+        let (path, x0, guess, segments, time_s) = (c.path, c.x0, c.guess, c.segments, c.time_s);
         out.clear();
         let t0 = path.nearest_time_s([x0[ix::PN], x0[ix::PE], x0[ix::PD]]);
         for k in 0..nodes {
@@ -241,7 +245,17 @@ mod tests {
         let path = Path::new(&[[-1.5, 0.0, 1.2], [3.0, 0.0, 1.2]], b.speeds()).unwrap();
         let x0 = hover_state([face_minus(0.5), 0.0, -1.2], 0.0);
         let mut out = Vec::new();
-        b.build(&path, &x0, None, &window(), 0.0, 26, &mut out);
+        b.build(
+            &Cycle {
+                path: &path,
+                x0: &x0,
+                guess: None,
+                segments: &window(),
+                time_s: 0.0,
+            },
+            26,
+            &mut out,
+        );
         // THEN nodes whose vehicle (±0.308 m along x) overlaps the slot ask for a full fold…
         let slot_nodes: Vec<usize> = (0..26)
             .filter(|&k| out[k].p_ned_m[0] + 0.308 >= 1.273)
@@ -263,7 +277,17 @@ mod tests {
         assert!(out.iter().all(|r| r.yaw_rad.abs() < 1e-12));
         // GIVEN the vehicle 0.75 m before the slot THEN the nodes > 1 s before it stay unfolded
         let x0 = hover_state([face_minus(0.75), 0.0, -1.2], 0.0);
-        b.build(&path, &x0, None, &window(), 0.0, 26, &mut out);
+        b.build(
+            &Cycle {
+                path: &path,
+                x0: &x0,
+                guess: None,
+                segments: &window(),
+                time_s: 0.0,
+            },
+            26,
+            &mut out,
+        );
         assert_eq!(out[0].alpha_rad, 0.0);
         assert!(out[25].alpha_rad > 1.5);
     }
@@ -279,11 +303,15 @@ mod tests {
         let mut b = ReferenceBuilder::new(&cfg, &prm, 0.1);
         let path = Path::new(&[[0.0, 0.0, 1.2], [4.0, 3.0, 1.2]], b.speeds()).unwrap();
         let mut out = Vec::new();
+        let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
         b.build(
-            &path,
-            &hover_state([0.0, 0.0, -1.2], 0.0),
-            None,
-            &[],
+            &Cycle {
+                path: &path,
+                x0: &x0,
+                guess: None,
+                segments: &[],
+                time_s: 0.0,
+            },
             26,
             &mut out,
         );
