@@ -617,8 +617,9 @@ pub struct LinkConfig {
     /// The setpoint streamed at time t is the plan at t + this lead, s. Each plan starts at the
     /// measured state, so its first tenth of a second is fixed by the current attitude; a
     /// setpoint without lead only continues the current motion and the follower never sees
-    /// the change the plan intends before the next replan (measured: the closed loop drifted
-    /// 6 m off a straight line in open_field). Default 0.2; [0, 1].
+    /// the change the plan intends before the next replan. Measured on open_field (mean
+    /// deviation from the line): lead 0 → 2.9 m, 0.1 → 1.06, 0.2 → 0.32, 0.3 → 0.09, 0.4 →
+    /// 0.03 m; 0.3 and 0.4 pass all six scenarios. Default 0.35; [0, 1].
     pub setpoint_lead_s: f64,
 }
 
