@@ -8,7 +8,8 @@
 //!   response descriptor (stamps: revolution index / `lidar.rate_hz`);
 //! * `replay:LOG.mcap` — the scans of a flight record ([`crate::record`]);
 //! * `csv:SCAN.csv` — header `angle_rad,range_m[,quality]` (one revolution) or
-//!   `revolution,angle_rad,range_m[,quality]` (several, as `lidar-dump` prints them).
+//!   `revolution,angle_rad,range_m[,quality]` (several, as `lidar-dump` prints them), read by
+//!   [`crate::perception::read_scans_csv`].
 //!
 //! Every source yields scans in the sensor frame (angles clockwise, radians, as the device
 //! reports them); [`to_body_frame`] applies the mount yaw and flip of `[lidar]`.
@@ -16,7 +17,7 @@
 use super::rplidar::{Decoder, Event, RevolutionAssembler};
 use super::serial::{SerialConfig, SerialLidar};
 use crate::config::LidarConfig;
-use crate::perception::Scan;
+use crate::perception::{read_scans_csv, Scan};
 use crate::record::{Record, RecordReader};
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -34,12 +35,9 @@ pub enum SourceError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}:{line}: {reason}")]
-    Csv {
-        path: PathBuf,
-        line: usize,
-        reason: String,
-    },
+    /// A `csv:` file (perception's scan CSV reader; the message names the file and line).
+    #[error(transparent)]
+    Csv(#[from] crate::perception::ScanCsvError),
     #[error("{path}: {source}")]
     Record {
         path: PathBuf,
@@ -184,7 +182,7 @@ impl LidarSource {
                     decode_capture(&bytes, cfg.rate_hz).into(),
                 ))
             }
-            LidarSource::Csv(p) => Ok(ScanStream::Buffered(read_scan_csv(p)?.into())),
+            LidarSource::Csv(p) => Ok(ScanStream::Buffered(read_scans_csv(p)?.into())),
             LidarSource::Replay(p) => {
                 let err = |source| SourceError::Record {
                     path: p.clone(),
@@ -214,94 +212,6 @@ pub fn decode_capture(bytes: &[u8], rate_hz: f64) -> Vec<Scan> {
         }
     }
     scans
-}
-
-/// Reads a scan CSV (`[revolution,]angle_rad,range_m[,quality]`).
-///
-/// Kept small and local to the source on purpose: perception's own scan CSV reader
-/// (`perception::scan_csv`, written in parallel) should replace it when both land.
-///
-/// # Errors
-/// [`SourceError::Csv`] with the line and what was wrong.
-pub fn read_scan_csv(path: &std::path::Path) -> Result<Vec<Scan>, SourceError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SourceError::Io {
-        path: path.into(),
-        source,
-    })?;
-    let err = |line: usize, reason: String| SourceError::Csv {
-        path: path.into(),
-        line,
-        reason,
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let header: Vec<&str> = lines
-        .next()
-        .map(|(_, h)| h.split(',').map(str::trim).collect())
-        .unwrap_or_default();
-    let with_rev = header.first() == Some(&"revolution");
-    let cols = &header[usize::from(with_rev)..];
-    if cols.len() < 2
-        || cols[0] != "angle_rad"
-        || cols[1] != "range_m"
-        || (cols.len() == 3 && cols[2] != "quality")
-        || cols.len() > 3
-    {
-        return Err(err(
-            1,
-            format!(
-                "header must be [revolution,]angle_rad,range_m[,quality], got {:?}",
-                header.join(",")
-            ),
-        ));
-    }
-    let has_q = cols.len() == 3;
-    let mut scans: Vec<(i64, Scan)> = Vec::new();
-    for (i, line) in lines {
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != header.len() {
-            return Err(err(
-                i + 1,
-                format!("{} fields, the header has {}", f.len(), header.len()),
-            ));
-        }
-        let num = |k: usize| {
-            f[k].parse::<f64>()
-                .map_err(|_| err(i + 1, format!("{:?} is not a number", f[k])))
-        };
-        let rev = if with_rev { num(0)? as i64 } else { 0 };
-        let o = usize::from(with_rev);
-        let (a, r) = (num(o)?, num(o + 1)?);
-        let q = match f.get(o + 2) {
-            Some(t) if !t.is_empty() => Some(
-                t.parse::<u8>()
-                    .map_err(|_| err(i + 1, format!("quality {t:?} is not 0..255")))?,
-            ),
-            _ => None,
-        };
-        if scans.last().is_none_or(|(k, _)| *k != rev) {
-            let quality = has_q.then(Vec::new);
-            scans.push((
-                rev,
-                Scan {
-                    stamp_s: scans.len() as f64,
-                    quality,
-                    ..Scan::default()
-                },
-            ));
-        }
-        let s = &mut scans.last_mut().expect("pushed above").1;
-        s.angles_rad.push(a);
-        s.ranges_m.push(r);
-        // Quality is all or nothing per revolution: one empty field drops it.
-        match q {
-            Some(q) => s.quality.iter_mut().for_each(|qs| qs.push(q)),
-            None => s.quality = None,
-        }
-    }
-    Ok(scans.into_iter().map(|(_, s)| s).collect())
 }
 
 /// Sensor frame → body frame (DESIGN.md §3): flip (upside-down mount) mirrors the bearing,

@@ -3,7 +3,7 @@
 //! [`SegmentExtractor::extract`] runs the pipeline: drop invalid returns ([`filter`]), place
 //! the returns in the world ([`frames`]), DBSCAN ([`cluster`]), break points, TLS fits and
 //! merging ([`segments`], [`fit`]), then keep the nearest segments. Pure: no I/O, no clock;
-//! only [`scan_csv::read_scan_csv`] reads a file.
+//! only [`scan_csv`] reads files.
 
 pub mod cluster;
 pub mod extractor;
@@ -17,5 +17,5 @@ mod types;
 
 pub use extractor::SegmentExtractor;
 pub use frames::{sensor_to_body_bearing_rad, BodyToWorld, ScanPose};
-pub use scan_csv::{parse_scan_csv, read_scan_csv, ScanCsvError};
+pub use scan_csv::{parse_scan_csv, parse_scans_csv, read_scan_csv, read_scans_csv, ScanCsvError};
 pub use types::{Scan, Segment};
