@@ -64,6 +64,27 @@ enum Command {
         /// Pace the simulation to wall-clock time.
         #[arg(long)]
         realtime: bool,
+        /// Write a flight record (MCAP: scans, states, segments, plans, setpoints, config and
+        /// reference path) for `replay`. One scenario only: rejected with --all.
+        #[arg(long, conflicts_with = "all")]
+        record: Option<PathBuf>,
+    },
+    /// Re-run perception and the planner open-loop on a flight record (`sim --record`) and
+    /// report solve times, SQP iterations, statuses, and how segments and plans differ from
+    /// the recorded ones. Exit 0, or 2 on bad input.
+    Replay {
+        /// The flight record (MCAP).
+        log: PathBuf,
+        /// Config file (default: the recorded config, else the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the full report as JSON to this file, or `-` for stdout (the summary then
+        /// goes to stderr).
+        #[arg(long)]
+        json: Option<String>,
+        /// Apply mpc.time_budget_ms (default: no budget, so results do not depend on load).
+        #[arg(long)]
+        wall_clock_budget: bool,
     },
     /// Ray-cast one LiDAR scan of a scenario from a pose, extract its segments, and draw the
     /// obstacle cost J_o over a square grid around the pose (a PNG, optionally a CSV).
@@ -172,6 +193,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             png,
             realtime,
+            record,
         } => {
             let args = cli::sim::SimArgs {
                 config: load_config(config.as_ref())?,
@@ -183,7 +205,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let ok = match all {
                 Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref())?,
                 None => {
-                    cli::sim::run_one(scenario.as_deref(), &args, json.as_deref(), png.as_deref())?
+                    let out = cli::sim::Outputs {
+                        json: json.as_deref(),
+                        png: png.as_deref(),
+                        record: record.as_deref(),
+                    };
+                    cli::sim::run_one(scenario.as_deref(), &args, &out)?
                 }
             };
             Ok(if ok {
@@ -191,6 +218,24 @@ fn run(cli: Cli) -> Result<ExitCode> {
             } else {
                 ExitCode::from(1)
             })
+        }
+        Command::Replay {
+            log,
+            config,
+            json,
+            wall_clock_budget,
+        } => {
+            cli::replay::run(&cli::replay::ReplayArgs {
+                log: &log,
+                config: config.as_deref(),
+                json: json.as_deref(),
+                budget: if wall_clock_budget {
+                    morphoplan::record::replay::Budget::Configured
+                } else {
+                    morphoplan::record::replay::Budget::Infinite
+                },
+            })?;
+            Ok(ExitCode::SUCCESS)
         }
         Command::Costmap {
             scenario,

@@ -3,5 +3,7 @@
 pub mod costmap;
 pub mod lidar_dump;
 pub mod plan;
+pub mod replay;
 pub mod segments;
 pub mod sim;
+pub mod sim_record;

@@ -4,8 +4,9 @@
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
 use morphoplan::model::{ix, State, NX};
-use morphoplan::mpc::{PlanStatus, Planner, PlannerInput, PlannerOutput, WallClock};
+use morphoplan::mpc::{Planner, PlannerInput, PlannerOutput, WallClock};
 use morphoplan::perception::Segment;
+use morphoplan::record::status_name;
 use morphoplan::sim::metrics::percentile;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -82,16 +83,6 @@ struct Output {
     solve_ms: Percentiles,
     cost: CostJson,
     plan: PlanJson,
-}
-
-pub fn status_name(s: &PlanStatus) -> String {
-    match s {
-        PlanStatus::Converged => "Converged".into(),
-        PlanStatus::MaxIterations => "MaxIterations".into(),
-        PlanStatus::TimeBudget => "TimeBudget".into(),
-        PlanStatus::QpFailed { error } => format!("QpFailed: {error}"),
-        PlanStatus::Fallback { reason } => format!("Fallback: {reason}"),
-    }
 }
 
 fn to_json(out: &PlannerOutput, repeats: usize, times: &[f64]) -> Output {

@@ -1,11 +1,12 @@
 //! `morphoplan sim [SCENARIO.toml] [--all DIR] …`: closed-loop flights with a progress line, a
 //! one-screen summary, JSON metrics and a top-view picture.
 
-use super::plan::status_name;
+use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
 use morphoplan::mpc::WallClock;
 use morphoplan::plot::{render_top_view, save_png, TopView};
+use morphoplan::record::status_name;
 use morphoplan::sim::metrics::Metrics;
 use morphoplan::sim::runner::{self, CycleEvent, SimResult};
 use morphoplan::sim::World;
@@ -45,14 +46,17 @@ pub fn load_world(path: Option<&Path>) -> Result<World> {
     })
 }
 
-/// Flies one scenario, printing progress to stderr.
-pub fn fly(world: &World, args: &SimArgs) -> SimResult {
+/// Flies one scenario, printing progress to stderr and recording each cycle into `rec`.
+pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) -> SimResult {
     let cfg = args.effective();
     let clock = WallClock::new();
     let wall = WallClock::new();
     let mut next_report = 0.0;
     let mut err = std::io::stderr();
     let mut observer = |e: &CycleEvent| {
+        if let Some(r) = rec.as_deref_mut() {
+            r.cycle(e);
+        }
         if args.realtime {
             use morphoplan::mpc::Clock;
             let lag = e.t_s - wall.now_s();
@@ -148,20 +152,33 @@ pub fn picture(world: &World, res: &SimResult, png: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Outputs of `sim SCENARIO`.
+pub struct Outputs<'a> {
+    pub json: Option<&'a str>,
+    pub png: Option<&'a Path>,
+    pub record: Option<&'a Path>,
+}
+
 /// `sim SCENARIO`: returns whether the expectations were met.
-pub fn run_one(
-    path: Option<&Path>,
-    args: &SimArgs,
-    json: Option<&str>,
-    png: Option<&Path>,
-) -> Result<bool> {
+///
+/// # Errors
+/// Bad scenario, unwritable outputs, or a flight record that could not be written whole.
+pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<bool> {
+    let (json, png) = (out.json, out.png);
     let world = load_world(path)?;
+    let mut rec = match out.record {
+        Some(p) => Some(FlightRecorder::create(p, &args.effective(), &world)?),
+        None => None,
+    };
     eprintln!(
         "flying {} ({:.0} s limit): {}",
         world.name, world.duration_s, world.description
     );
-    let res = fly(&world, args);
+    let res = fly(&world, args, rec.as_mut());
     println!("{}", summary(&res.metrics));
+    if let Some(r) = rec {
+        r.finish()?;
+    }
     if let Some(j) = json {
         let text = serde_json::to_string_pretty(&res.metrics)?;
         if j == "-" {
@@ -202,6 +219,7 @@ pub fn run_all(dir: &Path, args: &SimArgs, json: Option<&str>) -> Result<bool> {
                     config: args.config.clone(),
                     ..*args
                 },
+                None,
             )
             .metrics,
         );

@@ -4,16 +4,22 @@
 //! Channels: `/scan` (`sensor_msgs/msg/LaserScan`, CDR, for Foxglove and rosbag2),
 //! `/morphoplan/scan` (the exact revolution, `morphoplan_msgs/msg/Scan`, CDR, for replay),
 //! and JSON channels `/morphoplan/state`, `/morphoplan/segments`, `/morphoplan/plan`,
-//! `/morphoplan/setpoint`; the config is the `config` Metadata record (key `toml`). Log time
+//! `/morphoplan/setpoint`; the config is the `config` Metadata record (key `toml`), the reference path the `reference`
+//! one (key `waypoints_m`, JSON). Log time
 //! is the monotonic receive time.
 
 mod cdr;
+mod convert;
+mod flight_log;
 pub mod mcap;
 mod reader;
 mod recorder;
+pub mod replay;
 mod types;
 
 pub use cdr::{decode_laser_scan, encode_laser_scan, LaserScanInfo};
+pub use convert::{status_name, REFERENCE_METADATA, WAYPOINTS_KEY};
+pub use flight_log::{FlightLog, LoggedCycle};
 pub use reader::{Record, RecordReader};
 pub use recorder::Recorder;
 pub use types::{PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};

@@ -1,0 +1,100 @@
+//! `morphoplan replay LOG.mcap [--config FILE] [--json OUT] [--wall-clock-budget]`: perception
+//! and the planner re-run open-loop on a flight record's scans and states
+//! ([`morphoplan::record::replay`]), with a short summary and an optional full JSON report.
+
+use anyhow::{Context, Result};
+use morphoplan::config::Config;
+use morphoplan::mpc::WallClock;
+use morphoplan::record::replay::{self, Budget, ReplayReport};
+use morphoplan::record::{FlightLog, RecordReader};
+use std::path::Path;
+
+/// What `replay` was asked for.
+pub struct ReplayArgs<'a> {
+    pub log: &'a Path,
+    pub config: Option<&'a Path>,
+    pub json: Option<&'a str>,
+    pub budget: Budget,
+}
+
+/// Runs the replay and prints the summary (to stderr when the JSON goes to stdout).
+///
+/// # Errors
+/// An unreadable or non-MCAP log, a bad config, or a log without a reference path.
+pub fn run(args: &ReplayArgs) -> Result<()> {
+    let name = args.log.display();
+    let reader = RecordReader::open(args.log).with_context(|| format!("{name}: cannot replay"))?;
+    let truncated = reader.truncated();
+    let log = FlightLog::from_records(reader, truncated);
+    let cfg = config(args, &log)?;
+    let waypoints = log.waypoints_m.clone().with_context(|| {
+        format!("{name}: no reference path (`reference` metadata, written by `sim --record`)")
+    })?;
+    let report = replay::replay(&log, &cfg, &waypoints, args.budget, &WallClock::new());
+    let text = summary(&report);
+    match args.json {
+        Some("-") => {
+            eprintln!("{text}");
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        }
+        Some(file) => {
+            println!("{text}");
+            std::fs::write(file, serde_json::to_string_pretty(&report)?)
+                .with_context(|| format!("{file}: cannot write"))?;
+        }
+        None => println!("{text}"),
+    }
+    Ok(())
+}
+
+/// `--config`, else the recorded config, else the built-in defaults.
+fn config(args: &ReplayArgs, log: &FlightLog) -> Result<Config> {
+    if let Some(p) = args.config {
+        return Ok(Config::load(p)?);
+    }
+    match &log.config_toml {
+        Some(t) => {
+            let src = format!("{} (recorded config)", args.log.display());
+            Ok(Config::from_toml_str(t, Path::new(&src))?)
+        }
+        None => {
+            eprintln!(
+                "note: {}: no recorded config, using the built-in defaults",
+                args.log.display()
+            );
+            Ok(Config::default())
+        }
+    }
+}
+
+/// The human summary.
+pub fn summary(r: &ReplayReport) -> String {
+    let s = &r.summary;
+    let statuses: Vec<String> = s.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    let mut out = format!(
+        "replayed {} cycles{}\n\
+         solve p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms, SQP iterations mean {:.2} max {}\n\
+         statuses: {}\n\
+         plans vs recorded ({} compared): position diff max {:.4} m mean {:.4} m, joint diff max {:.4} rad\n\
+         segments: {} cycles differ from the record ({} in count, by at most {})",
+        s.cycles,
+        if s.truncated { " (file cut short)" } else { "" },
+        s.solve_ms_p50,
+        s.solve_ms_p99,
+        s.solve_ms_max,
+        s.sqp_iterations_mean,
+        s.sqp_iterations_max,
+        if statuses.is_empty() { "-".into() } else { statuses.join(", ") },
+        s.plans_compared,
+        s.plan_position_diff_max_m,
+        s.plan_position_diff_mean_m,
+        s.plan_joint_diff_max_rad,
+        s.segments_differing_cycles,
+        s.segment_count_differing_cycles,
+        s.segment_count_diff_max,
+    );
+    for n in &r.notes {
+        out += &format!("\nnote: {n}");
+    }
+    out
+}
