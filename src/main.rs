@@ -65,7 +65,8 @@ enum Command {
         #[arg(long)]
         realtime: bool,
         /// Write a flight record (MCAP: scans, states, segments, plans, setpoints, config and
-        /// reference path) for `replay`. One scenario only: rejected with --all.
+        /// reference path) for `replay`. One scenario only: rejected with --all. A write error
+        /// is reported at once, recording stops, the flight finishes, and the exit is 2.
         #[arg(long, conflicts_with = "all")]
         record: Option<PathBuf>,
     },

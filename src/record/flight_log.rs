@@ -154,3 +154,66 @@ fn first_in<T>(v: &[(f64, T)], from_s: f64, before_s: f64) -> Option<&T> {
         .filter(|(t, _)| *t < before_s - SAME_TIME_S)
         .map(|(_, x)| x)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(t_s: f64) -> Record {
+        Record::State {
+            log_time_s: t_s,
+            state: StateRecord::from_state(t_s, &[t_s; crate::model::NX]),
+        }
+    }
+
+    fn scan(t_s: f64) -> Record {
+        Record::Scan {
+            log_time_s: t_s,
+            scan: Scan::default(),
+        }
+    }
+
+    #[test]
+    fn cycles_take_the_latest_state_and_the_next_outputs() {
+        // GIVEN a daemon-like log: a scan before any state, states on their own clock, and
+        // segments logged after their scan
+        let segs = |t: f64| Record::Segments {
+            log_time_s: t,
+            segments: SegmentsRecord {
+                t_s: t,
+                segments: Vec::new(),
+            },
+        };
+        let recs = [
+            scan(0.0),
+            state(0.05),
+            scan(0.1),
+            segs(0.12),
+            state(0.15),
+            scan(0.2),
+        ];
+        // WHEN grouped
+        let log = FlightLog::from_records(recs.into_iter().map(Ok), false);
+        // THEN the first scan is skipped, the others use the state before them, and the
+        // segments belong to the scan before them only
+        assert_eq!(log.skipped, 1);
+        let got: Vec<_> = log
+            .cycles
+            .iter()
+            .map(|c| (c.t_s, c.state.t_s, c.segments.is_some()))
+            .collect();
+        assert_eq!(got, vec![(0.1, 0.05, true), (0.2, 0.15, false)]);
+    }
+
+    #[test]
+    fn a_cut_drops_the_incomplete_last_cycle_and_bad_metadata_is_a_note() {
+        let bad = Record::Metadata {
+            name: REFERENCE_METADATA.into(),
+            entries: vec![(WAYPOINTS_KEY.into(), "[[1, 2]".into())],
+        };
+        let recs = [bad, state(0.0), scan(0.0)];
+        let log = FlightLog::from_records(recs.into_iter().map(Ok), true);
+        assert!(log.cycles.is_empty() && log.waypoints_m.is_none());
+        assert_eq!(log.skipped, 2, "{:?}", log.notes);
+    }
+}
