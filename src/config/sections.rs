@@ -626,7 +626,7 @@ pub struct LinkConfig {
 impl Default for LinkConfig {
     fn default() -> Self {
         Self {
-            setpoint_lead_s: 0.2,
+            setpoint_lead_s: 0.35,
         }
     }
 }
