@@ -370,6 +370,9 @@ pub struct ReferenceConfig {
     /// α_ref at node k is the maximum over the nodes covering this much time ahead, so the
     /// servo can fold in time, s. Default 1.0; ≥ 0.
     pub fold_lookahead_s: f64,
+    /// … and over the nodes this much time behind, so the vehicle stays folded a little after
+    /// the clearance rays leave an obstacle, s. Default 0.3; ≥ 0.
+    pub unfold_delay_s: f64,
 }
 
 impl Default for ReferenceConfig {
@@ -383,6 +386,7 @@ impl Default for ReferenceConfig {
             d_min_m: 0.16,
             joint_ray_length_m: 0.5,
             fold_lookahead_s: 1.0,
+            unfold_delay_s: 0.3,
         }
     }
 }
@@ -398,6 +402,7 @@ impl ReferenceConfig {
         c.non_negative("d_min_m", self.d_min_m);
         c.positive("joint_ray_length_m", self.joint_ray_length_m);
         c.non_negative("fold_lookahead_s", self.fold_lookahead_s);
+        c.non_negative("unfold_delay_s", self.unfold_delay_s);
     }
 }
 

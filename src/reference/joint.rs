@@ -64,13 +64,17 @@ pub fn body_y_clearance(
     best
 }
 
-/// Replaces each α_ref[k] by the maximum over nodes k ..= k + lookahead, so folding starts
-/// early enough for the servo.
-pub fn max_over_lookahead(alpha: &mut [f64], lookahead: usize) {
-    let n = alpha.len();
+/// Replaces each α_ref[k] by the maximum over nodes k − lookbehind ..= k + lookahead: the
+/// look-ahead starts folding early enough for the servo (DESIGN.md §7); the look-behind keeps
+/// the vehicle folded a little after the rays clear, because the tracking cost on the unfolded
+/// nodes ahead otherwise makes the plan start unfolding while the rear props are still in the
+/// slot (measured on narrow_window: the smallest clearance, 0.020 m, was at the exit).
+pub fn max_over_window(alpha: &mut [f64], lookbehind: usize, lookahead: usize) {
+    let src = alpha.to_vec();
+    let n = src.len();
     for k in 0..n {
-        let end = (k + lookahead + 1).min(n);
-        alpha[k] = alpha[k..end].iter().copied().fold(0.0, f64::max);
+        let (lo, hi) = (k.saturating_sub(lookbehind), (k + lookahead + 1).min(n));
+        alpha[k] = src[lo..hi].iter().copied().fold(0.0, f64::max);
     }
 }
 
@@ -113,9 +117,12 @@ mod tests {
     }
 
     #[test]
-    fn lookahead_takes_the_maximum_ahead() {
-        let mut a = [0.0, 0.0, 0.0, 1.0, 0.0];
-        max_over_lookahead(&mut a, 2);
-        assert_eq!(a, [0.0, 1.0, 1.0, 1.0, 0.0]);
+    fn window_takes_the_maximum_ahead_and_behind() {
+        let mut a = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        max_over_window(&mut a, 0, 2);
+        assert_eq!(a, [0.0, 1.0, 1.0, 1.0, 0.0, 0.0]);
+        let mut a = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        max_over_window(&mut a, 1, 2);
+        assert_eq!(a, [0.0, 1.0, 1.0, 1.0, 1.0, 0.0]);
     }
 }

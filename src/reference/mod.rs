@@ -187,7 +187,8 @@ impl ReferenceBuilder {
         let lookahead = (self.cfg.fold_lookahead_s / self.dt_s).ceil() as usize;
         self.scratch.clear();
         self.scratch.extend(out.iter().map(|r| r.alpha_rad));
-        joint::max_over_lookahead(&mut self.scratch, lookahead);
+        let lookbehind = (self.cfg.unfold_delay_s / self.dt_s).round() as usize;
+        joint::max_over_window(&mut self.scratch, lookbehind, lookahead);
         for (r, a) in out.iter_mut().zip(&self.scratch) {
             r.alpha_rad = *a;
         }
