@@ -76,6 +76,35 @@ impl<'a> Checker<'a> {
     }
 }
 
+/// Where a TOML parse error is: 1-based line and column, the key path as a `"path: "`
+/// prefix (empty when unknown), and the parser's message.
+pub struct TomlErrorAt {
+    pub line: usize,
+    pub col: usize,
+    pub key_prefix: String,
+    pub message: String,
+}
+
+/// Locates a `toml` parse error in `text`; `key_path` names the key at a byte offset (each
+/// file format knows its own tables, e.g. the scenarios' `obstacles[2]`).
+pub fn locate(
+    text: &str,
+    e: &toml::de::Error,
+    key_path: fn(&str, usize) -> Option<String>,
+) -> TomlErrorAt {
+    let offset = e.span().map_or(0, |s| s.start);
+    let (line, col) = line_col(text, offset);
+    let key_prefix = key_path(text, offset)
+        .map(|k| format!("{k}: "))
+        .unwrap_or_default();
+    TomlErrorAt {
+        line,
+        col,
+        key_prefix,
+        message: e.message().trim().to_string(),
+    }
+}
+
 /// 1-based line and column of a byte offset in `text`.
 pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());

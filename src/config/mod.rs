@@ -82,17 +82,13 @@ impl Config {
     /// As [`Config::load`].
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ConfigError> {
         let cfg: Config = toml::from_str(text).map_err(|e| {
-            let offset = e.span().map_or(0, |s| s.start);
-            let (line, col) = check::line_col(text, offset);
-            let key_prefix = check::key_path_at(text, offset)
-                .map(|k| format!("{k}: "))
-                .unwrap_or_default();
+            let at = check::locate(text, &e, check::key_path_at);
             ConfigError::Parse {
                 file: file.to_path_buf(),
-                line,
-                col,
-                key_prefix,
-                message: e.message().trim().to_string(),
+                line: at.line,
+                col: at.col,
+                key_prefix: at.key_prefix,
+                message: at.message,
             }
         })?;
         let violations = cfg.validate();

@@ -141,17 +141,13 @@ impl World {
     /// As [`World::load`].
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, WorldError> {
         let raw: RawWorld = toml::from_str(text).map_err(|e| {
-            let offset = e.span().map_or(0, |s| s.start);
-            let (line, col) = world_raw::line_col(text, offset);
-            let key_prefix = world_raw::key_path_at(text, offset)
-                .map(|k| format!("{k}: "))
-                .unwrap_or_default();
+            let at = crate::config::check::locate(text, &e, world_raw::key_path_at);
             WorldError::Parse {
                 file: file.to_path_buf(),
-                line,
-                col,
-                key_prefix,
-                message: e.message().trim().to_string(),
+                line: at.line,
+                col: at.col,
+                key_prefix: at.key_prefix,
+                message: at.message,
             }
         })?;
         raw.validate()
