@@ -288,6 +288,12 @@ pub struct PerceptionConfig {
     /// directions (exact for a circular arc to first order), so it averages range noise out
     /// and keeps curves within about this distance of their segments. Default 0.015; > 0.
     pub break_deviation_m: f64,
+    /// Both sides of a direction break must also span at least this distance, m, so the
+    /// point window grows with the beam density: at 0.3 m the beams are 3.7 mm apart, less
+    /// than the range noise, and a few points would measure the noise, not the face. Also
+    /// the length below which a piece is absorbed into a neighbour or dropped. Default 0.06;
+    /// [0, 0.5].
+    pub break_baseline_m: f64,
     /// Break a cluster where consecutive points are farther apart than this factor × ε.
     /// Default 2.0; > 0.
     pub break_range_jump_factor: f64,
@@ -309,6 +315,7 @@ impl Default for PerceptionConfig {
             break_angle_deg: 20.0,
             break_window_points: 3,
             break_deviation_m: 0.015,
+            break_baseline_m: 0.06,
             break_range_jump_factor: 2.0,
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
@@ -336,6 +343,7 @@ impl PerceptionConfig {
             20,
         );
         c.positive("break_deviation_m", self.break_deviation_m);
+        c.within("break_baseline_m", self.break_baseline_m, 0.0, 0.5);
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);

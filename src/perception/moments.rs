@@ -35,6 +35,13 @@ impl Moments {
     /// The TLS line of seq[lo..=hi] and its residual sum of squares, m² (the scatter
     /// matrix's smaller eigenvalue). `None` for an empty or out-of-range span.
     pub fn fit(&self, lo: usize, hi: usize) -> Option<(Line, f64)> {
+        self.fit_spread(lo, hi).map(|(line, rss, _)| (line, rss))
+    }
+
+    /// [`Self::fit`] plus the scatter along the line, m² (the larger eigenvalue, Σ t² of the
+    /// points' positions t along it): the direction's variance is σ² / spread for point
+    /// noise σ, which the break rule needs to tell a bend from noise.
+    pub fn fit_spread(&self, lo: usize, hi: usize) -> Option<(Line, f64, f64)> {
         if hi < lo || hi + 1 >= self.prefix.len() {
             return None;
         }
@@ -48,11 +55,12 @@ impl Moments {
         let theta = 0.5 * (2.0 * sne).atan2(snn - see);
         let half_diff = 0.5 * (snn - see);
         let rss = (0.5 * (snn + see) - half_diff.hypot(sne)).max(0.0);
+        let spread = 0.5 * (snn + see) + half_diff.hypot(sne);
         let line = Line {
             centroid_m: [self.origin_m[0] + cx, self.origin_m[1] + cy],
             dir: [theta.cos(), theta.sin()],
         };
-        Some((line, rss))
+        Some((line, rss, spread))
     }
 }
 
@@ -80,5 +88,12 @@ mod tests {
             assert!((rss - direct).abs() < 1e-9, "{rss} vs {direct}");
         }
         assert!(m.fit(3, 2).is_none() && m.fit(0, 40).is_none());
+        // 40 points 0.05 m apart along a line: spread = Σ t² = 0.05² · 40 · (40² − 1) / 12.
+        let line: Vec<[f64; 2]> = (0..40)
+            .map(|i| [i as f64 * 0.03, i as f64 * 0.04])
+            .collect();
+        m.build(&line, &seq);
+        let (_, rss, spread) = m.fit_spread(0, 39).unwrap();
+        assert!(rss < 1e-12 && (spread - 0.0025 * 40.0 * 1599.0 / 12.0).abs() < 1e-9);
     }
 }
