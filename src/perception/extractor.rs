@@ -47,6 +47,7 @@ impl SegmentExtractor {
                 break_angle_rad: p.break_angle_deg.to_radians(),
                 window_points: p.break_window_points,
                 deviation_m: p.break_deviation_m,
+                baseline_m: p.break_baseline_m,
                 merge_angle_rad: p.merge_angle_rad,
                 merge_distance_m: p.merge_distance_m,
             },
