@@ -3,18 +3,22 @@
 //! Break points (step 4), made robust to range noise:
 //! - a *range jump*: consecutive points farther apart than `jump_m` (2ε by default);
 //! - a *direction change*: a run is split at its point farthest from the chord joining its
-//!   ends when the TLS directions of the two sides (sharing the split point) differ by more
+//!   ends when the TLS directions of the two sides (sharing the split point in a short run,
+//!   leaving it out in a long one) differ by more
 //!   than `break_angle_rad`, or when the bend deviates from straight by more than
-//!   `deviation_m`, estimated as (chord / 4) · sin(turn) (exact to first order for an arc),
-//!   so large-radius curves stay close to their segments. The sides are split again the
-//!   same way. Directions fitted over whole sides average the noise out, so 1 cm noise does
-//!   not shred a flat wall, while a corner — the farthest point from the chord — is found
-//!   exactly. See `Run::break_at` for the rules near the ends of a run.
+//!   `deviation_m`, estimated as l1 · l2 · sin(turn) / chord from the sides' lengths (for
+//!   an arc split in the middle, (chord / 4) · sin(turn)). Each side must span at least
+//!   `baseline_m`: at 0.3 m beams are 3.7 mm apart, below the range noise, so a window of
+//!   a few points measures noise. In a long run the turn must also exceed three standard
+//!   errors of what the sides' residuals explain, and a notch (parallel sides) breaks on
+//!   its deepest point's offset from the chord. The break is refined to the best two-line
+//!   split nearby, and the sides are split again the same way. See `Run::break_at`.
 //!
 //! Each final piece loses end points that lie off the line of its core (grazing returns,
 //! points past a corner; see `Run::trimmed_piece`), is fitted by total least squares
 //! (step 5, O(1) per fit from prefix moments), and pieces of fewer than three points are
-//! dropped. Adjacent nearly parallel, close pieces are merged (step 6).
+//! dropped. Adjacent nearly parallel, close pieces are merged (step 6), and a scrap shorter
+//! than `baseline_m` whose points lie on its neighbour's line is absorbed into it.
 
 use super::fit::{directed_angle, line_angle};
 use super::moments::Moments;
