@@ -4,8 +4,8 @@
 //! - a *range jump*: consecutive points farther apart than `jump_m` (2ε by default);
 //! - a *direction change*: a run is split at its point farthest from the chord joining its
 //!   ends when the TLS directions of the two sides (sharing the split point in a short run,
-//!   leaving it out in a long one) differ by more
-//!   than `break_angle_rad`, or when the bend deviates from straight by more than
+//!   leaving it out in a long one) differ by more than `break_angle_rad`, or when the
+//!   bend deviates from straight by more than
 //!   `deviation_m`, estimated as l1 · l2 · sin(turn) / chord from the sides' lengths (for
 //!   an arc split in the middle, (chord / 4) · sin(turn)). Each side must span at least
 //!   `baseline_m`: at 0.3 m beams are 3.7 mm apart, below the range noise, so a window of
