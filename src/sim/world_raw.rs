@@ -5,7 +5,6 @@ use super::geometry::{polygon_is_simple, polygon_signed_area};
 use super::world::{Expect, Goal, Obstacle, Reference, Shape, Start, World};
 use serde::Deserialize;
 
-
 /// Invalid value: (dotted key path, what is wrong).
 type Invalid = (String, String);
 
