@@ -33,11 +33,12 @@ pub struct Config {
 /// Why a configuration could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("{file}: cannot read: {source}")]
+    /// The message carries the OS error itself (it is not chained as a source, so callers that
+    /// print the chain do not repeat it).
+    #[error("{file}: cannot read: {error}")]
     Io {
         file: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Malformed TOML, an unknown key or a wrong type; `line`/`col` are 1-based.
     #[error("{file}:{line}:{col}: {key_prefix}{message}")]
@@ -69,9 +70,9 @@ impl Config {
     /// # Errors
     /// [`ConfigError`] naming the file and, where it applies, line, column and key path.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             file: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_toml_str(&text, path)
     }

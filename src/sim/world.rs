@@ -98,11 +98,12 @@ pub enum Shape {
 /// Why a scenario file could not be used. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
-    #[error("{file}: cannot read: {source}")]
+    /// The message carries the OS error itself (it is not chained as a source, so callers that
+    /// print the chain do not repeat it).
+    #[error("{file}: cannot read: {error}")]
     Io {
         file: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Malformed TOML, an unknown or missing key, or a wrong type; 1-based line and column.
     #[error("{file}:{line}:{col}: {key_prefix}{message}")]
@@ -128,9 +129,9 @@ impl World {
     /// # Errors
     /// [`WorldError`] naming the file and the line, key or obstacle index at fault.
     pub fn load(path: &Path) -> Result<Self, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| WorldError::Io {
             file: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_toml_str(&text, path)
     }
