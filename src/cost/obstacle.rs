@@ -116,15 +116,6 @@ impl ObstacleCost {
         self.closest.resize(self.segs.len(), [0.0; 2]);
     }
 
-    /// Number of segments in use.
-    pub fn len(&self) -> usize {
-        self.segs.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.segs.is_empty()
-    }
-
     fn locate(&mut self, p: [f64; 2]) -> Option<Active> {
         let mut best = (usize::MAX, f64::INFINITY);
         for (i, s) in self.segs.iter().enumerate() {

@@ -158,11 +158,6 @@ impl Planner {
         }
     }
 
-    /// Horizon length N.
-    pub fn horizon(&self) -> usize {
-        self.ocp.n
-    }
-
     /// Forgets the previous plan: the next step is a cold start.
     pub fn reset(&mut self) {
         self.refs.reset();

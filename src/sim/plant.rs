@@ -3,7 +3,7 @@
 //! model mismatch (mass, inertia, thrust scale) and a horizontal gust acceleration.
 
 use crate::config::SimConfig;
-use crate::model::{f, ix, State, VehicleParams, NX};
+use crate::model::{f, ix, State, VehicleParams};
 
 /// The plant's physical state and parameters.
 #[derive(Debug, Clone)]
@@ -83,7 +83,6 @@ impl Plant {
         if next.iter().all(|v| v.is_finite()) {
             self.x = next;
         }
-        debug_assert_eq!(self.x.len(), NX);
     }
 }
 
