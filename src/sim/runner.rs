@@ -174,8 +174,9 @@ pub fn run(
                 output: &out,
                 setpoint: &sp,
             });
-        }
-        if let Some(p) = &plan {
+        } else if let Some(p) = &plan {
+            // Between cycles the setpoint moves along the latest plan (on a cycle it was just
+            // sampled above).
             sp = setpoint::sample(p, t + lead);
         }
         if t + 1e-12 >= next_fol {
