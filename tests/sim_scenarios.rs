@@ -106,7 +106,6 @@ fn narrow_window_survives_dropouts_noise_and_mass_mismatch() {
 }
 
 #[test]
-#[ignore = "open: with 20 % dropouts, 2 cm noise and 10 % mass mismatch the vehicle touches a pillar (min clearance -0.078 m, measured); see the issue note"]
 fn cluttered_pillars_survives_dropouts_noise_and_mass_mismatch() {
     assert_passes(&fly("cluttered_pillars", &degraded()));
 }

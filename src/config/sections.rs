@@ -529,6 +529,11 @@ pub struct SimConfig {
     pub follower_tilt_max_deg: f64,
     /// Attitude loop natural frequency, rad/s. Default 12; > 0.
     pub attitude_bandwidth_radps: f64,
+    /// Time constant of the follower's hover-thrust estimator, s (PX4 runs one by default,
+    /// `MPC_USE_HTE`): it learns the thrust that holds the vehicle up, so a heavier vehicle or
+    /// weaker rotors do not leave a standing altitude error and a lag in every tilt. 0 turns
+    /// it off. Default 0.5; [0, 10].
+    pub follower_hover_thrust_tau_s: f64,
     /// Rotor thrust first-order lag, s. Default 0.02; ≥ 0.
     pub motor_time_constant_s: f64,
     /// The hardware's joint stop, rad (the MPC allows π/2). Default 1.54; (0, π/2].
@@ -562,6 +567,7 @@ impl Default for SimConfig {
             follower_ti_s: [10.0, 10.0, 2.0],
             follower_tilt_max_deg: 30.0,
             attitude_bandwidth_radps: 12.0,
+            follower_hover_thrust_tau_s: 0.5,
             motor_time_constant_s: 0.02,
             servo_max_rad: 1.54,
             mass_scale: 1.0,
@@ -607,6 +613,12 @@ impl SimConfig {
             "must be in (0, 60]",
         );
         c.positive("attitude_bandwidth_radps", self.attitude_bandwidth_radps);
+        c.within(
+            "follower_hover_thrust_tau_s",
+            self.follower_hover_thrust_tau_s,
+            0.0,
+            10.0,
+        );
         c.non_negative("motor_time_constant_s", self.motor_time_constant_s);
         c.rule(
             self.servo_max_rad > 0.0 && self.servo_max_rad <= FRAC_PI_2,

@@ -1,6 +1,8 @@
 //! The low-level trajectory follower, like the paper's 120 Hz PID (DESIGN.md §10): cascaded
 //! position/velocity PID → thrust vector → roll/pitch (tilt-limited) and total thrust; attitude
 //! PD → angular accelerations → torques through I(α); an α-aware allocation to the four rotors.
+//! Like PX4's (`MPC_USE_HTE`), it estimates the hover thrust online, so a vehicle heavier than
+//! its model (or weaker rotors) gets the acceleration it is asked for.
 
 use crate::config::SimConfig;
 use crate::link::Setpoint;
@@ -16,6 +18,13 @@ pub struct Follower {
     tilt_max_rad: f64,
     att_wn: f64,
     integral: [f64; 3],
+    /// Hover-thrust estimator time constant, s (0: off).
+    hte_tau_s: f64,
+    /// Estimated thrust effectiveness: achieved specific force / commanded thrust per model
+    /// mass (1 when the model is right).
+    effectiveness: f64,
+    /// The last command (net thrust N, roll, pitch) and the velocity it was issued at.
+    last: Option<(f64, f64, f64, f64)>,
 }
 
 /// Wraps an angle to [−π, π).
@@ -35,11 +44,42 @@ impl Follower {
             tilt_max_rad: cfg.follower_tilt_max_deg.to_radians(),
             att_wn: cfg.attitude_bandwidth_radps,
             integral: [0.0; 3],
+            hte_tau_s: cfg.follower_hover_thrust_tau_s,
+            effectiveness: 1.0,
+            last: None,
         }
+    }
+
+    /// The estimated thrust effectiveness (plant specific force per commanded thrust, relative
+    /// to the model's); 1 when the model is right.
+    pub fn thrust_effectiveness(&self) -> f64 {
+        self.effectiveness
+    }
+
+    /// One step of the hover-thrust estimator from the vertical acceleration seen since the
+    /// last command: a_down = g − k·(T/m)·cos φ cos θ, solved for k and low-passed.
+    fn estimate_effectiveness(&mut self, x: &State, dt_s: f64) {
+        let Some((thrust, roll, pitch, vd)) = self.last else {
+            return;
+        };
+        if self.hte_tau_s <= 0.0 || dt_s <= 0.0 {
+            return;
+        }
+        let g = self.prm.gravity_mps2;
+        let a_down = (x[ix::VD] - vd) / dt_s;
+        let lift = thrust / self.prm.mass_kg * roll.cos() * pitch.cos();
+        if !(lift > 0.3 * g && a_down.is_finite()) {
+            return;
+        }
+        let k_obs = ((g - a_down) / lift).clamp(0.5, 2.0);
+        let gain = (dt_s / self.hte_tau_s).min(1.0);
+        self.effectiveness =
+            (self.effectiveness + gain * (k_obs - self.effectiveness)).clamp(0.5, 2.0);
     }
 
     /// Rotor thrust commands (N) for state `x` and setpoint `sp` over a control period `dt_s`.
     pub fn update(&mut self, x: &State, sp: &Setpoint, dt_s: f64) -> [f64; 4] {
+        self.estimate_effectiveness(x, dt_s);
         let g = self.prm.gravity_mps2;
         let mut a = [0.0; 3];
         for i in 0..3 {
@@ -63,7 +103,8 @@ impl Follower {
         let right = -sy * w[0] + cy * w[1];
         let roll_d = (right / norm).clamp(-1.0, 1.0).asin();
         let pitch_d = (-fwd).atan2(-w[2]);
-        let thrust = self.prm.mass_kg * norm;
+        let thrust = self.prm.mass_kg * norm / self.effectiveness;
+        self.last = Some((thrust, x[ix::ROLL], x[ix::PITCH], x[ix::VD]));
         let wn = self.att_wn;
         let (kp, kd) = (wn * wn, 1.8 * wn);
         let (kpy, kdy) = (0.25 * kp, 0.9 * wn);
@@ -152,6 +193,53 @@ mod tests {
         let u = fol.update(&x, &sp, 1.0 / 120.0);
         // Nose down = front rotors (u1, u3) lower than rear (u2, u4).
         assert!(u[0] + u[2] < u[1] + u[3], "{u:?}");
+    }
+
+    /// Hovers a plant `mass_scale` heavier than the model for `secs`; returns the largest
+    /// altitude sag and the follower's final effectiveness estimate.
+    fn hover_heavy(mass_scale: f64, hte_tau_s: f64, secs: f64) -> (f64, f64) {
+        use crate::sim::plant::Plant;
+        let prm = VehicleParams::default();
+        let cfg = SimConfig {
+            mass_scale,
+            follower_hover_thrust_tau_s: hte_tau_s,
+            ..SimConfig::default()
+        };
+        let x0 = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut plant = Plant::new(&prm, &cfg, x0);
+        let mut fol = Follower::new(&prm, &cfg);
+        let sp = Setpoint {
+            p_ned_m: [0.0, 0.0, -1.0],
+            ..Default::default()
+        };
+        let (dt, every) = (1.0 / 600.0, 5);
+        let mut u = [prm.hover_thrust_n(); 4];
+        let mut sag = 0.0f64;
+        for i in 0..(secs / dt) as usize {
+            if i % every == 0 {
+                u = fol.update(&plant.x, &sp, every as f64 * dt);
+            }
+            plant.step(u, 0.0, [0.0; 2], dt);
+            sag = sag.max(plant.x[ix::PD] + 1.0);
+        }
+        (sag, fol.thrust_effectiveness())
+    }
+
+    #[test]
+    fn hover_thrust_estimate_learns_a_heavier_vehicle() {
+        // GIVEN a plant 15 % heavier than the model
+        let (sag_on, k) = hover_heavy(1.15, 0.5, 8.0);
+        let (sag_off, k_off) = hover_heavy(1.15, 0.0, 8.0);
+        // THEN the estimate converges to 1/1.15 and the sag is a fraction of the PID's alone
+        assert!((k - 1.0 / 1.15).abs() < 0.01, "effectiveness {k}");
+        assert_eq!(k_off, 1.0);
+        assert!(
+            sag_on < 0.5 * sag_off,
+            "sag {sag_on} m with, {sag_off} m without"
+        );
+        // AND a right model stays at 1
+        let (_, k1) = hover_heavy(1.0, 0.5, 4.0);
+        assert!((k1 - 1.0).abs() < 1e-3, "{k1}");
     }
 
     #[test]
