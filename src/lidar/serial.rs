@@ -1,24 +1,28 @@
-//! The RPLIDAR serial transport: one std thread per device, revolutions over a channel.
+//! The serial LiDAR transport: one std thread per device, revolutions over a channel.
 //!
-//! Each session opens the port, stops any running scan, asks GET_INFO and GET_HEALTH,
-//! picks the scan mode (`lidar.scan_mode`; `auto` asks GET_LIDAR_CONF for the typical mode
-//! on firmware ≥ 1.24), starts the motor (DTR low on A1; PWM through the accessory board on
-//! A2/A3 when GET_ACC_BOARD_FLAG says so) and the scan, then decodes until told to stop.
-//! When the device disappears, stalls or reports an error the session ends, is logged, and
-//! a new one starts after a doubling backoff.
+//! Each session opens the port, lets the device's `Protocol` ready it, then decodes
+//! and assembles revolutions until told to stop. The RPLIDAR protocol (`rplidar.rs`) stops
+//! any running scan, asks GET_INFO and GET_HEALTH, picks the scan mode (`lidar.scan_mode`;
+//! `auto` asks GET_LIDAR_CONF for the typical mode on firmware ≥ 1.24), starts the motor
+//! (DTR low on A1; PWM through the accessory board on A2/A3 when GET_ACC_BOARD_FLAG says so)
+//! and the scan; the LD19 ([`super::ld19_serial`]) streams unasked. When the device
+//! disappears, stalls or reports an error the session ends, is logged, and a new one starts
+//! after a doubling backoff.
 
+mod rplidar;
 mod session;
 
 use crate::config::ScanMode;
 use crate::perception::Scan;
-use serialport::SerialPort;
-use session::session;
+use rplidar::Rplidar;
+use session::{session, Outlet};
+pub(crate) use session::{Port, Protocol};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-use tracing::{debug, warn};
+use tracing::warn;
 
 /// Why a session with the device ended.
 #[derive(Debug, thiserror::Error)]
@@ -86,37 +90,30 @@ pub struct SerialLidar {
 }
 
 impl SerialLidar {
-    /// Starts the device thread. Revolution stamps are seconds since `epoch` at the
+    /// Starts an RPLIDAR thread. Revolution stamps are seconds since `epoch` at the
     /// receipt of each revolution's first node (monotonic).
     ///
     /// # Errors
     /// Only when the OS refuses a thread; device problems are retried, not returned.
     pub fn spawn(cfg: SerialConfig, epoch: Instant) -> std::io::Result<Self> {
-        let c = cfg.clone();
-        Self::spawn_sessions("rplidar-serial", &c, move |tx, stop, delivered| {
-            session(&cfg, epoch, tx, stop, delivered)
-        })
+        Self::spawn_protocol::<Rplidar>(cfg, epoch)
     }
 
-    /// Runs `session` on a new thread until stopped, reconnecting with backoff (shared by
-    /// the RPLIDAR and LD19 transports).
-    pub(crate) fn spawn_sessions<F>(
-        name: &str,
-        cfg: &SerialConfig,
-        session: F,
-    ) -> std::io::Result<Self>
-    where
-        F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>
-            + Send
-            + 'static,
-    {
+    /// Starts a thread that runs sessions of protocol `P` until stopped, reconnecting with
+    /// backoff; stamps as in [`SerialLidar::spawn`].
+    ///
+    /// # Errors
+    /// Only when the OS refuses a thread.
+    pub(crate) fn spawn_protocol<P: Protocol + 'static>(
+        cfg: SerialConfig,
+        epoch: Instant,
+    ) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::sync_channel(cfg.channel_capacity.max(1));
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
-        let cfg = cfg.clone();
         let thread = std::thread::Builder::new()
-            .name(name.into())
-            .spawn(move || supervise(&cfg, &tx, &flag, session))?;
+            .name(P::THREAD.into())
+            .spawn(move || supervise::<P>(&cfg, epoch, &tx, &flag))?;
         Ok(Self {
             rx,
             stop,
@@ -132,7 +129,7 @@ impl SerialLidar {
         self.rx.recv_timeout(timeout)
     }
 
-    /// Stops the scan and the motor and joins the thread.
+    /// Ends the session (an RPLIDAR's scan and motor are stopped) and joins the thread.
     pub fn stop(mut self) {
         self.halt();
     }
@@ -152,17 +149,19 @@ impl Drop for SerialLidar {
 }
 
 /// Sessions until stopped, with a doubling backoff between failed ones.
-fn supervise<F>(cfg: &SerialConfig, tx: &SyncSender<Scan>, stop: &AtomicBool, mut session: F)
-where
-    F: FnMut(&SyncSender<Scan>, &AtomicBool, &mut bool) -> Result<(), SerialError>,
-{
+fn supervise<P: Protocol>(
+    cfg: &SerialConfig,
+    epoch: Instant,
+    tx: &SyncSender<Scan>,
+    stop: &AtomicBool,
+) {
     let mut backoff = cfg.backoff_min;
     while !stop.load(Ordering::Relaxed) {
-        let mut delivered = false;
-        match session(tx, stop, &mut delivered) {
+        let mut out = Outlet::new(tx, epoch);
+        match session::<P>(cfg, stop, &mut out) {
             Ok(()) => return,
             Err(e) => {
-                if delivered {
+                if out.delivered {
                     backoff = cfg.backoff_min;
                 }
                 warn!(path = %cfg.path, error = %e, ?backoff, "lidar: session ended, reconnecting");
@@ -178,37 +177,4 @@ fn sleep_unless_stopped(d: Duration, stop: &AtomicBool) {
     while !stop.load(Ordering::Relaxed) && Instant::now() < until {
         std::thread::sleep(Duration::from_millis(10).min(d));
     }
-}
-
-/// Opens the port with a short read timeout.
-pub(crate) fn open_port(cfg: &SerialConfig) -> Result<Box<dyn SerialPort>, SerialError> {
-    serialport::new(&cfg.path, cfg.baud)
-        .timeout(Duration::from_millis(20))
-        .open()
-        .map_err(|source| SerialError::Open {
-            path: cfg.path.clone(),
-            source,
-        })
-}
-
-/// Sends a revolution without blocking; false when the reader is gone. A full channel drops
-/// the revolution (the reader wants the newest, not a backlog).
-pub(crate) fn deliver(
-    tx: &SyncSender<Scan>,
-    scan: Scan,
-    delivered: &mut bool,
-    dropped: &mut u64,
-) -> bool {
-    match tx.try_send(scan) {
-        Ok(()) => *delivered = true,
-        Err(TrySendError::Full(_)) => {
-            *dropped += 1;
-            debug!(
-                dropped = *dropped,
-                "lidar: reader is behind, revolution dropped"
-            );
-        }
-        Err(TrySendError::Disconnected(_)) => return false,
-    }
-    true
 }
