@@ -16,6 +16,7 @@
 
 use super::rplidar::{Decoder, Event, RevolutionAssembler};
 use super::serial::{SerialConfig, SerialLidar};
+use super::{ld19, ld19_serial};
 use crate::config::LidarConfig;
 use crate::perception::{read_scans_csv, Scan};
 use crate::record::{Record, RecordReader};
@@ -77,13 +78,14 @@ impl FromStr for LidarSource {
         if rest.is_empty() {
             return Err(bad("empty path"));
         }
+        let serial = |device: fn(String, Option<u32>) -> Self| {
+            parse_serial(rest)
+                .map(|(path, baud)| device(path, baud))
+                .map_err(|r| bad(&r))
+        };
         match scheme {
-            "rplidar" => parse_serial(rest)
-                .map(|(path, baud)| Self::Rplidar { path, baud })
-                .map_err(|r| bad(&r)),
-            "ld19" => parse_serial(rest)
-                .map(|(path, baud)| Self::Ld19 { path, baud })
-                .map_err(|r| bad(&r)),
+            "rplidar" => serial(|path, baud| Self::Rplidar { path, baud }),
+            "ld19" => serial(|path, baud| Self::Ld19 { path, baud }),
             "rplidar-capture" => Ok(Self::RplidarCapture(rest.into())),
             "replay" => Ok(Self::Replay(rest.into())),
             "csv" => Ok(Self::Csv(rest.into())),
@@ -150,28 +152,11 @@ impl LidarSource {
         match self {
             LidarSource::Rplidar { path, baud } => {
                 let sc = SerialConfig::new(path, baud.unwrap_or(cfg.baud), cfg.scan_mode);
-                let lidar = SerialLidar::spawn(sc, epoch).map_err(|source| SourceError::Io {
-                    path: path.into(),
-                    source,
-                })?;
-                Ok(ScanStream::Live {
-                    lidar,
-                    path: path.clone(),
-                    wait: Duration::from_secs(10),
-                })
+                live(path, SerialLidar::spawn(sc, epoch))
             }
             LidarSource::Ld19 { path, baud } => {
-                let sc = SerialConfig::new(path, baud.unwrap_or(super::ld19::BAUD), cfg.scan_mode);
-                let lidar =
-                    super::ld19_serial::spawn(sc, epoch).map_err(|source| SourceError::Io {
-                        path: path.into(),
-                        source,
-                    })?;
-                Ok(ScanStream::Live {
-                    lidar,
-                    path: path.clone(),
-                    wait: Duration::from_secs(10),
-                })
+                let sc = SerialConfig::new(path, baud.unwrap_or(ld19::BAUD), cfg.scan_mode);
+                live(path, ld19_serial::spawn(sc, epoch))
             }
             LidarSource::RplidarCapture(p) => {
                 let bytes = std::fs::read(p).map_err(|source| SourceError::Io {
@@ -197,6 +182,20 @@ impl LidarSource {
             }
         }
     }
+}
+
+/// The stream of a live device on `path` once its thread is `spawned`; the stream calls the
+/// device silent after 10 s without a revolution.
+fn live(path: &str, spawned: std::io::Result<SerialLidar>) -> Result<ScanStream, SourceError> {
+    let lidar = spawned.map_err(|source| SourceError::Io {
+        path: path.into(),
+        source,
+    })?;
+    Ok(ScanStream::Live {
+        lidar,
+        path: path.to_string(),
+        wait: Duration::from_secs(10),
+    })
 }
 
 /// Decodes raw serial bytes into revolutions stamped `index / rate_hz`.

@@ -47,6 +47,33 @@ fn bad_strings_say_what_is_wrong() {
 }
 
 #[test]
+fn ld19_strings_take_the_same_baud_and_path_rules() {
+    // GIVEN the rplidar: and ld19: schemes share one serial-option parser
+    let e = |s: &str| s.parse::<LidarSource>().unwrap_err().to_string();
+    // WHEN an ld19: string names a baud THEN it is read as rplidar:'s is
+    assert_eq!(
+        "ld19:/dev/ttyS1:115200".parse::<LidarSource>().unwrap(),
+        LidarSource::Ld19 {
+            path: "/dev/ttyS1".into(),
+            baud: Some(115_200)
+        }
+    );
+    // AND a last `:` part that is not all digits stays in the path
+    assert_eq!(
+        "ld19:/dev/serial/by-id/usb-LD:port0"
+            .parse::<LidarSource>()
+            .unwrap(),
+        LidarSource::Ld19 {
+            path: "/dev/serial/by-id/usb-LD:port0".into(),
+            baud: None
+        }
+    );
+    assert!(e("ld19:/dev/ttyS1:1200").contains("baud 1200 is outside"));
+    assert!(e("ld19:/dev/ttyS1:99999999999").contains("baud \"99999999999\" is out of range"));
+    assert!(e("ld19::230400").contains("empty device path"));
+}
+
+#[test]
 fn mount_flip_then_yaw() {
     let mut s = Scan {
         angles_rad: vec![0.5],
