@@ -634,8 +634,8 @@ impl SimConfig {
     }
 }
 
-/// `[link]`: setpoints to the low-level follower (PX4, or the simulator's). The MAVLink
-/// transport keys arrive with the MAVLink issue.
+/// `[link]`: setpoints to the low-level follower (PX4 over MAVLink, or the simulator's), and
+/// the offboard link's timing (DESIGN.md §9).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkConfig {
@@ -646,19 +646,49 @@ pub struct LinkConfig {
     /// deviation from the line): lead 0 → 2.9 m, 0.1 → 1.06, 0.2 → 0.32, 0.3 → 0.09, 0.4 →
     /// 0.03 m; 0.3 and 0.4 pass all six scenarios. Default 0.35; [0, 1].
     pub setpoint_lead_s: f64,
+    /// SET_POSITION_TARGET_LOCAL_NED stream rate, Hz (fixed, from the latest plan).
+    /// Default 30; [20, 50].
+    pub setpoint_rate_hz: f64,
+    /// Setpoints stream this long before OFFBOARD is requested (PX4 wants > 2 Hz for > 1 s),
+    /// s. Default 1.5; [1, 10].
+    pub offboard_warmup_s: f64,
+    /// DO_SET_MODE and ARM are resent this often until the autopilot confirms, s.
+    /// Default 0.5; [0.1, 5].
+    pub command_retry_s: f64,
+    /// No LOCAL_POSITION_NED for this long: the state is stale, new plans stop and the last
+    /// position is held, s. Default 0.5; [0.05, 5].
+    pub telemetry_timeout_s: f64,
+    /// DO_SET_ACTUATOR (joint angle) rate, Hz. Default 10; [1, 50].
+    pub actuator_rate_hz: f64,
+    /// Our MAVLink system id (the vehicle's: PX4 SITL is 1); the component is 191
+    /// (MAV_COMP_ID_ONBOARD_COMPUTER). Default 1; [1, 255].
+    pub system_id: u64,
 }
 
 impl Default for LinkConfig {
     fn default() -> Self {
         Self {
             setpoint_lead_s: 0.35,
+            setpoint_rate_hz: 30.0,
+            offboard_warmup_s: 1.5,
+            command_retry_s: 0.5,
+            telemetry_timeout_s: 0.5,
+            actuator_rate_hz: 10.0,
+            system_id: 1,
         }
     }
 }
 
 impl LinkConfig {
     pub(super) fn validate(&self, out: &mut Vec<Violation>) {
-        Checker::new("link", out).within("setpoint_lead_s", self.setpoint_lead_s, 0.0, 1.0);
+        let mut c = Checker::new("link", out);
+        c.within("setpoint_lead_s", self.setpoint_lead_s, 0.0, 1.0);
+        c.within("setpoint_rate_hz", self.setpoint_rate_hz, 20.0, 50.0);
+        c.within("offboard_warmup_s", self.offboard_warmup_s, 1.0, 10.0);
+        c.within("command_retry_s", self.command_retry_s, 0.1, 5.0);
+        c.within("telemetry_timeout_s", self.telemetry_timeout_s, 0.05, 5.0);
+        c.within("actuator_rate_hz", self.actuator_rate_hz, 1.0, 50.0);
+        c.within_int("system_id", self.system_id, 1, 255);
     }
 }
 
