@@ -9,6 +9,7 @@
 
 pub mod config;
 pub mod cost;
+pub mod daemon;
 pub mod geom;
 pub mod lidar;
 pub mod link;

@@ -68,7 +68,9 @@ impl Gust {
     }
 }
 
-struct Stats {
+/// Planner and deviation statistics of a run (shared with the SITL loop).
+#[derive(Default)]
+pub(crate) struct Stats {
     solve_ms: Vec<f64>,
     iterations: usize,
     failures: usize,
@@ -116,15 +118,7 @@ pub fn run(
     let lead = cfg.link.setpoint_lead_s;
     let goal = world.goal.position_m;
     let steps = (world.duration_s / dt).ceil() as usize;
-    let mut st = Stats {
-        solve_ms: Vec::new(),
-        iterations: 0,
-        failures: 0,
-        misses: 0,
-        dev_sum: 0.0,
-        dev_max: 0.0,
-        dev_n: 0,
-    };
+    let mut st = Stats::default();
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -201,7 +195,7 @@ pub fn run(
     SimResult { metrics, trace }
 }
 
-fn record_cycle(
+pub(crate) fn record_cycle(
     st: &mut Stats,
     out: &Result<PlannerOutput, crate::mpc::PlannerError>,
     p: [f64; 2],
@@ -226,7 +220,7 @@ fn record_cycle(
     st.dev_n += 1;
 }
 
-fn summarize(
+pub(crate) fn summarize(
     world: &World,
     cfg: &Config,
     st: &Stats,

@@ -1,0 +1,135 @@
+//! The companion's one cycle, shared by `run` (wall clock) and `sitl` (simulated time):
+//! datagrams in → offboard state machine; at 10 Hz scan → `SegmentExtractor::extract` →
+//! `Planner::step` (as [`crate::sim::runner`] does); every poll the latest plan sampled at
+//! t + `link.setpoint_lead_s` → offboard → MAVLink frames out. No socket and no clock here.
+
+use crate::config::Config;
+use crate::link::codec::{self, Framer};
+use crate::link::{setpoint, Offboard, Setpoint};
+use crate::model::{ix, State};
+use crate::mpc::{Clock, Plan, Planner, PlannerError, PlannerInput, PlannerOutput};
+use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
+
+/// One planner cycle's inputs and result.
+pub struct Cycle {
+    pub t_s: f64,
+    pub state: State,
+    pub segments: Vec<Segment>,
+    pub output: Result<PlannerOutput, PlannerError>,
+    pub setpoint: Setpoint,
+}
+
+/// The companion: offboard link, perception and planner.
+pub struct Companion {
+    offboard: Offboard,
+    framer: Framer,
+    planner: Planner,
+    extractor: SegmentExtractor,
+    /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
+    waypoints: Option<Vec<[f64; 3]>>,
+    plan: Option<Plan>,
+    lead_s: f64,
+    /// Datagrams that held no MAVLink message.
+    pub garbage_datagrams: usize,
+}
+
+impl Companion {
+    /// `planner_cfg` may differ from `cfg` in its time budget (the simulator's option).
+    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+        let system_id = u8::try_from(cfg.link.system_id).unwrap_or(1);
+        Self {
+            offboard: Offboard::new(cfg),
+            framer: Framer::new(system_id, codec::COMPANION_COMPONENT_ID),
+            planner: Planner::new(planner_cfg),
+            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
+            waypoints,
+            plan: None,
+            lead_s: cfg.link.setpoint_lead_s,
+            garbage_datagrams: 0,
+        }
+    }
+
+    pub fn offboard(&self) -> &Offboard {
+        &self.offboard
+    }
+
+    pub fn offboard_mut(&mut self) -> &mut Offboard {
+        &mut self.offboard
+    }
+
+    /// The reference path in use (None until the vehicle was first seen, without one given).
+    pub fn waypoints(&self) -> Option<&[[f64; 3]]> {
+        self.waypoints.as_deref()
+    }
+
+    /// One received datagram at `t_s`.
+    pub fn receive(&mut self, bytes: &[u8], t_s: f64) {
+        let msgs = codec::decode_datagram(bytes);
+        if msgs.is_empty() {
+            self.garbage_datagrams += 1;
+        }
+        for (h, m) in &msgs {
+            self.offboard.handle(h, m, t_s);
+        }
+    }
+
+    /// The vehicle state when telemetry is fresh.
+    pub fn state(&mut self, t_s: f64) -> Option<State> {
+        self.offboard.vehicle_state(t_s)
+    }
+
+    /// One planner cycle on `scan` (body frame) at `t_s`; None without a fresh vehicle state.
+    pub fn plan_cycle(&mut self, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Option<Cycle> {
+        let x = self.offboard.vehicle_state(t_s)?;
+        let wps = self
+            .waypoints
+            .get_or_insert_with(|| vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
+        let pose = ScanPose {
+            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
+            euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+        };
+        let segments = self.extractor.extract(scan, &pose).to_vec();
+        let output = self.planner.step(&PlannerInput {
+            state: x,
+            segments: &segments,
+            reference: wps,
+            time_s: t_s,
+            clock,
+        });
+        if let Ok(o) = &output {
+            self.plan = Some(o.plan.clone());
+        }
+        let setpoint = self.current_setpoint(t_s);
+        Some(Cycle {
+            t_s,
+            state: x,
+            segments,
+            output,
+            setpoint,
+        })
+    }
+
+    /// The latest plan sampled at t + lead (hold where the vehicle is before any plan).
+    fn current_setpoint(&self, t_s: f64) -> Setpoint {
+        match &self.plan {
+            Some(p) => setpoint::sample(p, t_s + self.lead_s),
+            None => self.offboard.last_sent().unwrap_or_default(),
+        }
+    }
+
+    /// The frames to send at `t_s` (one message per datagram).
+    pub fn outgoing(&mut self, t_s: f64) -> Vec<Vec<u8>> {
+        if let Some(p) = &self.plan {
+            self.offboard
+                .set_setpoint(setpoint::sample(p, t_s + self.lead_s));
+        }
+        let msgs = self.offboard.poll(t_s);
+        msgs.iter().map(|m| self.framer.frame(m)).collect()
+    }
+
+    /// The frames to send on shutdown (ask the autopilot to hold).
+    pub fn release(&mut self) -> Vec<Vec<u8>> {
+        let msgs = self.offboard.release();
+        msgs.iter().map(|m| self.framer.frame(m)).collect()
+    }
+}

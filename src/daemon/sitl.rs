@@ -1,0 +1,157 @@
+//! `sitl`: the companion against the simulated autopilot over loopback UDP, in lock step on
+//! simulated time. Each plant step: the autopilot reads its socket, advances its plant and
+//! follower and sends telemetry; the companion reads its socket, plans at 10 Hz on a ray-cast
+//! scan taken from the autopilot's true pose (perception uses the pose the telemetry
+//! reports), and sends heartbeat, setpoints and commands. The companion listens like on PX4's
+//! port 14540 and the autopilot sends to it, so the companion learns its peer as with PX4.
+//!
+//! The sockets are real; only the clock is simulated, so a run does not depend on machine
+//! load except through the planner's budget (`sim.wall_clock_budget`, as in `sim`) and a
+//! datagram that loopback delivers one plant step late.
+
+use super::companion::{Companion, Cycle};
+use crate::config::Config;
+use crate::link::autopilot_sim::{self, SimAutopilot};
+use crate::link::codec::{self, Framer};
+use crate::link::udp::{Endpoint, UdpError, UdpLink};
+use crate::link::Phase;
+use crate::model::VehicleParams;
+use crate::model::{hover_state, ix};
+use crate::mpc::Clock;
+use crate::sim::metrics::{footprint_clearance_m, Metrics};
+use crate::sim::runner::{self, PLANNER_RATE_HZ};
+use crate::sim::{LidarSim, World};
+
+/// Link figures of a SITL run (simulated time).
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct LinkFigures {
+    pub offboard_at_s: Option<f64>,
+    pub armed_at_s: Option<f64>,
+    pub active_at_s: Option<f64>,
+    /// Setpoints the autopilot received per second of simulated time.
+    pub setpoint_rate_hz: f64,
+    pub setpoints_received: usize,
+    pub setpoints_rejected: usize,
+    pub datagrams_to_autopilot: usize,
+    pub datagrams_to_companion: usize,
+    /// The companion's link phase at the end.
+    pub final_phase: String,
+}
+
+/// A finished SITL run.
+pub struct SitlResult {
+    pub metrics: Metrics,
+    pub link: LinkFigures,
+}
+
+/// The two loopback sockets.
+struct Sockets {
+    companion: UdpLink,
+    autopilot: UdpLink,
+}
+
+fn sockets() -> Result<Sockets, UdpError> {
+    let companion = UdpLink::open(&Endpoint::Listen(([127, 0, 0, 1], 0).into()))?;
+    let to = companion.local_addr()?.to_string();
+    let autopilot = UdpLink::open(&Endpoint::Connect(to))?;
+    Ok(Sockets {
+        companion,
+        autopilot,
+    })
+}
+
+/// Flies `world` with the companion and the simulated autopilot until the goal or the
+/// scenario's duration; `observer` sees each planner cycle.
+///
+/// # Errors
+/// When the loopback sockets cannot be opened or used.
+pub fn run(
+    world: &World,
+    cfg: &Config,
+    clock: &dyn Clock,
+    observer: &mut dyn FnMut(&Cycle),
+) -> Result<SitlResult, UdpError> {
+    let mut planner_cfg = cfg.clone();
+    if !cfg.sim.wall_clock_budget {
+        planner_cfg.mpc.time_budget_ms = f64::INFINITY;
+    }
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let x0 = hover_state(
+        [
+            world.start.position_m[0],
+            world.start.position_m[1],
+            -world.start.altitude_m,
+        ],
+        world.start.yaw_rad,
+    );
+    let wps = world.reference.waypoints_m.clone();
+    let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()));
+    let mut ap = SimAutopilot::new(cfg, x0);
+    let mut ap_framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
+    let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
+    let mut sk = sockets()?;
+    let mut st = runner::Stats::default();
+    let mut fig = LinkFigures::default();
+    let dt = ap.plant_dt_s();
+    let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
+    let steps = (world.duration_s / dt).ceil() as usize;
+    let goal = world.goal.position_m;
+    let (mut min_clear, mut max_alpha, mut reached) = (f64::INFINITY, 0.0f64, None);
+    for step in 0..=steps {
+        let t = step as f64 * dt;
+        let x = *ap.state();
+        min_clear = min_clear.min(footprint_clearance_m(world, &prm, &x));
+        max_alpha = max_alpha.max(x[ix::ALPHA]);
+        if (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m {
+            reached = Some(t);
+            break;
+        }
+        while let Some(d) = sk.autopilot.try_recv()? {
+            for (h, m) in codec::decode_datagram(d) {
+                ap.handle(&h, &m);
+            }
+        }
+        ap.advance();
+        for m in ap.drain_outbox() {
+            fig.datagrams_to_companion += usize::from(sk.autopilot.send(&ap_framer.frame(&m))?);
+        }
+        while let Some(d) = sk.companion.try_recv()? {
+            comp.receive(d, t);
+        }
+        if step % plan_every == 0 {
+            let scan = lidar.scan(
+                world,
+                [x[ix::PN], x[ix::PE], x[ix::PD]],
+                [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+                t,
+            );
+            if let Some(c) = comp.plan_cycle(&scan, t, clock) {
+                runner::record_cycle(&mut st, &c.output, [x[0], x[1]], &wps);
+                observer(&c);
+            }
+        }
+        for f in comp.outgoing(t) {
+            fig.datagrams_to_autopilot += usize::from(sk.companion.send(&f)?);
+        }
+        note_phases(&mut fig, &ap, comp.offboard().phase(), t);
+    }
+    let t_end = ap.time_s().max(dt);
+    fig.setpoints_received = ap.setpoints_received;
+    fig.setpoints_rejected = ap.setpoints_rejected;
+    fig.setpoint_rate_hz = ap.setpoints_received as f64 / t_end;
+    fig.final_phase = format!("{:?}", comp.offboard().phase());
+    let metrics = runner::summarize(world, cfg, &st, reached, min_clear, max_alpha);
+    Ok(SitlResult { metrics, link: fig })
+}
+
+fn note_phases(fig: &mut LinkFigures, ap: &SimAutopilot, phase: Phase, t: f64) {
+    if fig.offboard_at_s.is_none() && ap.main_mode() == codec::PX4_MAIN_MODE_OFFBOARD {
+        fig.offboard_at_s = Some(t);
+    }
+    if fig.armed_at_s.is_none() && ap.armed() {
+        fig.armed_at_s = Some(t);
+    }
+    if fig.active_at_s.is_none() && phase == Phase::Active {
+        fig.active_at_s = Some(t);
+    }
+}
