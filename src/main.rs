@@ -70,6 +70,53 @@ enum Command {
         #[arg(long, conflicts_with = "all")]
         record: Option<PathBuf>,
     },
+    /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink
+    /// (offboard: heartbeat, setpoint stream, OFFBOARD, arm, joint via DO_SET_ACTUATOR).
+    /// Ctrl-C or --duration ends it: the autopilot is asked to hold (AUTO.LOITER).
+    Run {
+        /// rplidar:/dev/ttyUSB0[:baud], ld19:/dev/ttyUSB0[:baud], rplidar-capture:FILE,
+        /// replay:LOG.mcap or csv:SCAN.csv (files play at lidar.rate_hz).
+        #[arg(long)]
+        lidar: String,
+        /// udp-listen:ADDR:PORT (PX4 SITL's onboard link sends to 14540) or udp:HOST:PORT.
+        #[arg(long, default_value = "udp-listen:0.0.0.0:14540")]
+        mavlink: String,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// A scenario file whose [reference] waypoints (local NED origin of the autopilot,
+        /// altitude up) are flown; without it the vehicle holds where it first is.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// Write a flight record (MCAP), as `sim --record`.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Stop after this many seconds (default: until Ctrl-C).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// The daemon against a simulated PX4-like autopilot over loopback UDP (MAVLink), with the
+    /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time. Summary as
+    /// `sim` plus the link's figures; exit 0/1/2 as `sim`.
+    Sitl {
+        /// The scenario file; omit for the bundled narrow_window.
+        scenario: Option<PathBuf>,
+        /// Config file (default: the built-in defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Seed of the simulator's noise and dropouts.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write metrics and link figures as JSON to this file, or `-` for stdout.
+        #[arg(long)]
+        json: Option<String>,
+        /// Pace the simulation to wall-clock time.
+        #[arg(long)]
+        realtime: bool,
+        /// Write a flight record (MCAP).
+        #[arg(long)]
+        record: Option<PathBuf>,
+    },
     /// Re-run perception and the planner open-loop on a flight record (`sim --record`) and
     /// report solve times, SQP iterations, statuses, and how segments and plans differ from
     /// the recorded ones. Exit 0, or 2 on bad input.
@@ -214,6 +261,54 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     cli::sim::run_one(scenario.as_deref(), &args, &out)?
                 }
             };
+            Ok(if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Command::Run {
+            lidar,
+            mavlink,
+            config,
+            reference,
+            record,
+            duration,
+        } => {
+            if let Some(d) = duration {
+                anyhow::ensure!(d.is_finite() && d > 0.0, "--duration {d}: must be > 0 s");
+            }
+            cli::run::run(&cli::run::RunArgs {
+                lidar: &lidar,
+                mavlink: &mavlink,
+                config: load_config(config.as_ref())?,
+                record: record.as_deref(),
+                reference: reference.as_deref(),
+                duration_s: duration,
+            })?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sitl {
+            scenario,
+            config,
+            seed,
+            json,
+            realtime,
+            record,
+        } => {
+            let args = cli::sim::SimArgs {
+                config: load_config(config.as_ref())?,
+                no_crf: false,
+                seed,
+                realtime,
+                quiet: false,
+            };
+            let ok = cli::sitl::run(
+                scenario.as_deref(),
+                &args,
+                json.as_deref(),
+                record.as_deref(),
+            )?;
             Ok(if ok {
                 ExitCode::SUCCESS
             } else {

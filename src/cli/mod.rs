@@ -4,6 +4,8 @@ pub mod costmap;
 pub mod lidar_dump;
 pub mod plan;
 pub mod replay;
+pub mod run;
 pub mod segments;
 pub mod sim;
 pub mod sim_record;
+pub mod sitl;

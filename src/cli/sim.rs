@@ -26,7 +26,8 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
-    fn effective(&self) -> Config {
+    /// The config with the command line's overrides applied.
+    pub fn effective(&self) -> Config {
         let mut c = self.config.clone();
         if self.no_crf {
             c.cost.crf = false;
@@ -66,19 +67,23 @@ pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) 
         }
         if !args.quiet && e.t_s >= next_report {
             next_report += 2.0;
-            let (status, ms) = match e.output {
-                Ok(o) => (status_name(&o.status), o.timings.total_ms),
-                Err(x) => (format!("rejected: {x}"), 0.0),
-            };
-            let s = e.state;
-            let _ = writeln!(
-                err,
-                "  t {:5.1} s  north {:6.2}  east {:6.2}  alt {:4.2}  joint {:4.2} rad  segments {:2}  solve {:5.1} ms  {}",
-                e.t_s, s[0], s[1], -s[2], s[12], e.segments.len(), ms, status
-            );
+            let _ = writeln!(err, "{}", progress_line(e));
         }
     };
     runner::run(world, &cfg, &clock, &mut observer)
+}
+
+/// One progress line of a planner cycle.
+pub fn progress_line(e: &CycleEvent) -> String {
+    let (status, ms) = match e.output {
+        Ok(o) => (status_name(&o.status), o.timings.total_ms),
+        Err(x) => (format!("rejected: {x}"), 0.0),
+    };
+    let s = e.state;
+    format!(
+        "  t {:5.1} s  north {:6.2}  east {:6.2}  alt {:4.2}  joint {:4.2} rad  segments {:2}  solve {:5.1} ms  {}",
+        e.t_s, s[0], s[1], -s[2], s[12], e.segments.len(), ms, status
+    )
 }
 
 /// The one-screen summary of a run.

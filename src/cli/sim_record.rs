@@ -24,10 +24,23 @@ impl FlightRecorder {
     /// # Errors
     /// When the file cannot be created or written (before anything is flown).
     pub fn create(path: &Path, cfg: &Config, world: &World) -> Result<Self> {
+        Self::create_with_reference(path, cfg, Some(&world.reference.waypoints_m))
+    }
+
+    /// As [`Self::create`], with the reference waypoints (if known) instead of a scenario.
+    ///
+    /// # Errors
+    /// When the file cannot be created or written.
+    pub fn create_with_reference(
+        path: &Path,
+        cfg: &Config,
+        waypoints: Option<&[[f64; 3]]>,
+    ) -> Result<Self> {
         let what = || format!("{}: cannot write the flight record", path.display());
         let mut rec = Recorder::create(path, cfg).with_context(what)?;
-        rec.write_reference(&world.reference.waypoints_m)
-            .with_context(what)?;
+        if let Some(w) = waypoints {
+            rec.write_reference(w).with_context(what)?;
+        }
         Ok(Self {
             path: path.to_path_buf(),
             rec: Some(rec),

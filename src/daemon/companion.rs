@@ -14,38 +14,101 @@ use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
 pub struct Cycle {
     pub t_s: f64,
     pub state: State,
+    /// The scan (body frame) the segments came from.
+    pub scan: Scan,
     pub segments: Vec<Segment>,
     pub output: Result<PlannerOutput, PlannerError>,
     pub setpoint: Setpoint,
 }
 
-/// The companion: offboard link, perception and planner.
-pub struct Companion {
-    offboard: Offboard,
-    framer: Framer,
+impl Cycle {
+    /// The simulator's view of the cycle (for the flight recorder and progress lines).
+    pub fn as_event(&self) -> crate::sim::runner::CycleEvent<'_> {
+        crate::sim::runner::CycleEvent {
+            t_s: self.t_s,
+            state: &self.state,
+            scan: &self.scan,
+            segments: &self.segments,
+            output: &self.output,
+            setpoint: &self.setpoint,
+        }
+    }
+}
+
+/// Perception and planning: runs on the caller's thread (`sitl`) or a worker (`run`).
+pub struct PlanStage {
     planner: Planner,
     extractor: SegmentExtractor,
     /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
     waypoints: Option<Vec<[f64; 3]>>,
+}
+
+impl PlanStage {
+    /// `planner_cfg` may differ from `cfg` in its time budget (the simulator's option).
+    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+        Self {
+            planner: Planner::new(planner_cfg),
+            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
+            waypoints,
+        }
+    }
+
+    /// The reference path in use (None until the first cycle, without one given).
+    pub fn waypoints(&self) -> Option<&[[f64; 3]]> {
+        self.waypoints.as_deref()
+    }
+
+    /// One cycle: `scan` (body frame) at state `x` (time `t_s`) → segments → `Planner::step`.
+    /// The cycle's setpoint is filled in by the link stage.
+    pub fn cycle(&mut self, x: State, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Cycle {
+        let wps = self
+            .waypoints
+            .get_or_insert_with(|| vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
+        let pose = ScanPose {
+            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
+            euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+        };
+        let segments = self.extractor.extract(scan, &pose).to_vec();
+        let output = self.planner.step(&PlannerInput {
+            state: x,
+            segments: &segments,
+            reference: wps,
+            time_s: t_s,
+            clock,
+        });
+        Cycle {
+            t_s,
+            state: x,
+            scan: scan.clone(),
+            segments,
+            output,
+            setpoint: Setpoint::default(),
+        }
+    }
+}
+
+/// The link side: offboard state machine, framing, the latest plan sampled at t + lead.
+pub struct LinkStage {
+    offboard: Offboard,
+    framer: Framer,
     plan: Option<Plan>,
     lead_s: f64,
     /// Datagrams that held no MAVLink message.
     pub garbage_datagrams: usize,
+    /// SET_POSITION_TARGET_LOCAL_NED messages sent.
+    pub setpoints_sent: usize,
 }
 
-impl Companion {
-    /// `planner_cfg` may differ from `cfg` in its time budget (the simulator's option).
-    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+impl LinkStage {
+    pub fn new(cfg: &Config) -> Self {
         let system_id = u8::try_from(cfg.link.system_id).unwrap_or(1);
         Self {
             offboard: Offboard::new(cfg),
             framer: Framer::new(system_id, codec::COMPANION_COMPONENT_ID),
-            planner: Planner::new(planner_cfg),
-            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
-            waypoints,
             plan: None,
             lead_s: cfg.link.setpoint_lead_s,
             garbage_datagrams: 0,
+            setpoints_sent: 0,
         }
     }
 
@@ -55,11 +118,6 @@ impl Companion {
 
     pub fn offboard_mut(&mut self) -> &mut Offboard {
         &mut self.offboard
-    }
-
-    /// The reference path in use (None until the vehicle was first seen, without one given).
-    pub fn waypoints(&self) -> Option<&[[f64; 3]]> {
-        self.waypoints.as_deref()
     }
 
     /// One received datagram at `t_s`.
@@ -78,43 +136,16 @@ impl Companion {
         self.offboard.vehicle_state(t_s)
     }
 
-    /// One planner cycle on `scan` (body frame) at `t_s`; None without a fresh vehicle state.
-    pub fn plan_cycle(&mut self, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Option<Cycle> {
-        let x = self.offboard.vehicle_state(t_s)?;
-        let wps = self
-            .waypoints
-            .get_or_insert_with(|| vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
-        let pose = ScanPose {
-            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
-            euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
-        };
-        let segments = self.extractor.extract(scan, &pose).to_vec();
-        let output = self.planner.step(&PlannerInput {
-            state: x,
-            segments: &segments,
-            reference: wps,
-            time_s: t_s,
-            clock,
-        });
-        if let Ok(o) = &output {
+    /// Takes a finished cycle: its plan becomes the latest (when the planner accepted the
+    /// input), and the cycle's setpoint is filled in.
+    pub fn take_cycle(&mut self, c: &mut Cycle) {
+        if let Ok(o) = &c.output {
             self.plan = Some(o.plan.clone());
         }
-        let setpoint = self.current_setpoint(t_s);
-        Some(Cycle {
-            t_s,
-            state: x,
-            segments,
-            output,
-            setpoint,
-        })
-    }
-
-    /// The latest plan sampled at t + lead (hold where the vehicle is before any plan).
-    fn current_setpoint(&self, t_s: f64) -> Setpoint {
-        match &self.plan {
-            Some(p) => setpoint::sample(p, t_s + self.lead_s),
+        c.setpoint = match &self.plan {
+            Some(p) => setpoint::sample(p, c.t_s + self.lead_s),
             None => self.offboard.last_sent().unwrap_or_default(),
-        }
+        };
     }
 
     /// The frames to send at `t_s` (one message per datagram).
@@ -124,6 +155,10 @@ impl Companion {
                 .set_setpoint(setpoint::sample(p, t_s + self.lead_s));
         }
         let msgs = self.offboard.poll(t_s);
+        self.setpoints_sent += msgs
+            .iter()
+            .filter(|m| matches!(m, codec::MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)))
+            .count();
         msgs.iter().map(|m| self.framer.frame(m)).collect()
     }
 
@@ -131,5 +166,28 @@ impl Companion {
     pub fn release(&mut self) -> Vec<Vec<u8>> {
         let msgs = self.offboard.release();
         msgs.iter().map(|m| self.framer.frame(m)).collect()
+    }
+}
+
+/// Both stages on one thread (`sitl`).
+pub struct Companion {
+    pub plan: PlanStage,
+    pub link: LinkStage,
+}
+
+impl Companion {
+    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+        Self {
+            plan: PlanStage::new(cfg, planner_cfg, waypoints),
+            link: LinkStage::new(cfg),
+        }
+    }
+
+    /// One planner cycle on `scan` at `t_s`; None without a fresh vehicle state.
+    pub fn plan_cycle(&mut self, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Option<Cycle> {
+        let x = self.link.state(t_s)?;
+        let mut c = self.plan.cycle(x, scan, t_s, clock);
+        self.link.take_cycle(&mut c);
+        Some(c)
     }
 }

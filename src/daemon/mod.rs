@@ -3,4 +3,5 @@
 //! PX4. Plain std threads and sockets, no async runtime.
 
 pub mod companion;
+pub mod live;
 pub mod sitl;

@@ -116,7 +116,7 @@ pub fn run(
             fig.datagrams_to_companion += usize::from(sk.autopilot.send(&ap_framer.frame(&m))?);
         }
         while let Some(d) = sk.companion.try_recv()? {
-            comp.receive(d, t);
+            comp.link.receive(d, t);
         }
         if step % plan_every == 0 {
             let scan = lidar.scan(
@@ -130,16 +130,16 @@ pub fn run(
                 observer(&c);
             }
         }
-        for f in comp.outgoing(t) {
+        for f in comp.link.outgoing(t) {
             fig.datagrams_to_autopilot += usize::from(sk.companion.send(&f)?);
         }
-        note_phases(&mut fig, &ap, comp.offboard().phase(), t);
+        note_phases(&mut fig, &ap, comp.link.offboard().phase(), t);
     }
     let t_end = ap.time_s().max(dt);
     fig.setpoints_received = ap.setpoints_received;
     fig.setpoints_rejected = ap.setpoints_rejected;
     fig.setpoint_rate_hz = ap.setpoints_received as f64 / t_end;
-    fig.final_phase = format!("{:?}", comp.offboard().phase());
+    fig.final_phase = format!("{:?}", comp.link.offboard().phase());
     let metrics = runner::summarize(world, cfg, &st, reached, min_clear, max_alpha);
     Ok(SitlResult { metrics, link: fig })
 }
