@@ -1,0 +1,140 @@
+//! `morphoplan run`, the wall-clock daemon: clear errors for a bad endpoint and a port in
+//! use, and the real binary against the simulated autopilot served on a loopback socket
+//! (ephemeral port) in real time. The flight test checks the order of the link's events and
+//! that setpoints arrived; its only timing need is reaching OFFBOARD and arming (≈ 3 s of
+//! link time) within the 7 s `--duration`, and it stops by itself.
+
+use morphoplan::config::Config;
+use morphoplan::link::autopilot_sim::{self, SimAutopilot};
+use morphoplan::link::codec::{self, Framer};
+use morphoplan::link::udp::{Endpoint, UdpLink};
+use morphoplan::model::hover_state;
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_morphoplan"))
+}
+
+const SCAN: &str = concat!(
+    "csv:",
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/scan_wall.csv"
+);
+
+#[test]
+fn a_bad_endpoint_is_named() {
+    let out = bin()
+        .args([
+            "run",
+            "--lidar",
+            SCAN,
+            "--mavlink",
+            "udp-listen:nowhere",
+            "--duration",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad MAVLink endpoint \"udp-listen:nowhere\""),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_port_in_use_is_named() {
+    let taken = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = taken.local_addr().unwrap();
+    let out = bin()
+        .args([
+            "run",
+            "--lidar",
+            SCAN,
+            "--mavlink",
+            &format!("udp-listen:{addr}"),
+            "--duration",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("UDP address {addr} is already in use")),
+        "{err}"
+    );
+}
+
+/// Serves the simulated autopilot on `link` in real time until `stop`; returns it.
+fn serve(mut link: UdpLink, stop: Arc<AtomicBool>) -> SimAutopilot {
+    let cfg = Config::default();
+    let mut ap = SimAutopilot::new(&cfg, hover_state([0.0, 0.0, -1.2], 0.0));
+    let mut framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
+    let start = Instant::now();
+    while !stop.load(Ordering::Relaxed) {
+        while let Some(d) = link.recv_timeout(Duration::from_millis(1)).unwrap() {
+            for (h, m) in codec::decode_datagram(d) {
+                ap.handle(&h, &m);
+            }
+        }
+        while ap.time_s() < start.elapsed().as_secs_f64() {
+            ap.advance();
+        }
+        for m in ap.drain_outbox() {
+            link.send(&framer.frame(&m)).unwrap();
+        }
+    }
+    ap
+}
+
+#[test]
+fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
+    let link = UdpLink::open(&Endpoint::Listen(([127, 0, 0, 1], 0).into())).unwrap();
+    let addr = link.local_addr().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = {
+        let stop = Arc::clone(&stop);
+        std::thread::spawn(move || serve(link, stop))
+    };
+    let out = bin()
+        .args([
+            "run",
+            "--lidar",
+            SCAN,
+            "--mavlink",
+            &format!("udp:{addr}"),
+            "--duration",
+            "10",
+        ])
+        .output()
+        .unwrap();
+    stop.store(true, Ordering::Relaxed);
+    let ap = server.join().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{err}\n{text}");
+    assert!(out.status.success(), "{err}");
+    let at = |s: &str| err.find(s).unwrap_or_else(|| panic!("no {s:?} in:\n{err}"));
+    assert!(at("autopilot found") < at("streaming setpoints"));
+    assert!(at("streaming setpoints") < at("OFFBOARD requested (try 1)"));
+    assert!(at("OFFBOARD requested (try 1)") < at("OFFBOARD confirmed"));
+    assert!(at("OFFBOARD confirmed") < at("arming (try 1)"));
+    assert!(at("arming (try 1)") < at("armed: flying"));
+    assert!(
+        ap.armed() && ap.main_mode() == codec::PX4_MAIN_MODE_AUTO,
+        "released to hold on exit"
+    );
+    let rate = ap.setpoints_received as f64 / ap.time_s();
+    eprintln!(
+        "setpoints at the autopilot: {} in {:.1} s = {rate:.1} Hz",
+        ap.setpoints_received,
+        ap.time_s()
+    );
+    assert!(rate > 10.0 && ap.setpoints_rejected == 0, "{rate}");
+    assert!(text.contains("final phase Active"), "{text}");
+}
