@@ -14,7 +14,7 @@ use crate::mpc::{Clock, WallClock};
 use crate::perception::Scan;
 use crate::sim::runner::PLANNER_RATE_HZ;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, TryRecvError};
+use std::sync::mpsc::{self, Receiver};
 use std::time::Duration;
 
 /// A scan older than this (wall clock, s) is not planned on.
@@ -134,11 +134,8 @@ fn drive(
             wait = Duration::ZERO;
         }
         let t = clock.now_s();
-        loop {
-            match scans.try_recv() {
-                Ok(s) => latest_scan = Some((t, s)),
-                Err(TryRecvError::Empty | TryRecvError::Disconnected) => break,
-            }
+        while let Ok(s) = scans.try_recv() {
+            latest_scan = Some((t, s));
         }
         while let Ok(mut c) = results.try_recv() {
             busy = false;
@@ -172,16 +169,10 @@ fn drive(
             report(Report::Event(t, &e));
         }
         if t >= next_status {
-            st.t_s = t;
-            st.phase = format!("{:?}", stage.offboard().phase());
-            let mode = stage.offboard().autopilot_mode();
-            st.main_mode = mode.map(|m| m.main_mode);
-            st.armed = mode.is_some_and(|m| m.armed);
-            st.telemetry_age_s = stage.offboard().telemetry_age_s(t);
-            st.state = stage.state(t);
-            st.setpoint_rate_hz =
-                (stage.setpoints_sent - sent_at_status) as f64 / (t - next_status + 1.0);
+            let period = t - next_status + 1.0;
+            let sent = stage.setpoints_sent - sent_at_status;
             sent_at_status = stage.setpoints_sent;
+            fill_status(&mut st, stage, t, sent as f64 / period);
             st.scan_age_s = latest_scan.as_ref().map(|(ts, _)| t - ts);
             st.cycles = tot.cycles;
             st.peer = link.peer();
@@ -193,4 +184,16 @@ fn drive(
     tot.garbage_datagrams = stage.garbage_datagrams;
     tot.final_phase = format!("{:?}", stage.offboard().phase());
     Ok(tot)
+}
+
+/// The link's part of the status at `t_s`.
+fn fill_status(st: &mut Status, stage: &mut LinkStage, t_s: f64, setpoint_rate_hz: f64) {
+    st.t_s = t_s;
+    st.phase = format!("{:?}", stage.offboard().phase());
+    let mode = stage.offboard().autopilot_mode();
+    st.main_mode = mode.map(|m| m.main_mode);
+    st.armed = mode.is_some_and(|m| m.armed);
+    st.telemetry_age_s = stage.offboard().telemetry_age_s(t_s);
+    st.state = stage.state(t_s);
+    st.setpoint_rate_hz = setpoint_rate_hz;
 }

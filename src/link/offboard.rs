@@ -217,7 +217,7 @@ impl Offboard {
             .is_some_and(|a| a <= self.timing.timeout_s)
     }
 
-    fn from_target(&self, h: &MavHeader) -> bool {
+    fn is_from_target(&self, h: &MavHeader) -> bool {
         self.target.is_some_and(|t| {
             h.system_id == u32::from(t.system_id) && h.component_id == t.component_id
         })
@@ -243,7 +243,7 @@ impl Offboard {
                         });
                     }
                 }
-                if self.from_target(h) {
+                if self.is_from_target(h) {
                     self.mode = Some(AutopilotMode {
                         main_mode: codec::px4_main_mode(hb.custom_mode),
                         armed: hb
@@ -252,7 +252,7 @@ impl Offboard {
                     });
                 }
             }
-            _ if !self.from_target(h) => {}
+            _ if !self.is_from_target(h) => {}
             MavMessage::LOCAL_POSITION_NED(m) => self.telemetry.on_local_position(t_s, m),
             MavMessage::ATTITUDE(m) => self.telemetry.on_attitude(t_s, m),
             MavMessage::COMMAND_ACK(a) => self.on_ack(a.command, a.result, t_s),
