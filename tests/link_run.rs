@@ -138,3 +138,28 @@ fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
     assert!(rate > 10.0 && ap.setpoints_rejected == 0, "{rate}");
     assert!(text.contains("final phase Active"), "{text}");
 }
+
+#[test]
+fn sitl_flies_open_field_through_the_link_and_prints_the_summary() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/scenarios/open_field.toml"
+    );
+    let out = bin()
+        .args(["sitl", scenario, "--json", "-"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("expectations: PASS"), "{text}");
+    assert!(text.contains("link: OFFBOARD at 1.50 s"), "{text}");
+    let json = &text[text.find("{\n").expect("json")..];
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    assert_eq!(v["link"]["final_phase"], "Active");
+    assert_eq!(v["metrics"]["reached_goal"], true);
+}
