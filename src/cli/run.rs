@@ -93,13 +93,20 @@ pub fn run(a: &RunArgs) -> Result<()> {
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let _ = lidar.join();
     let totals = totals.context("MAVLink link")?;
+    let solve = if totals.solve_ms.is_empty() {
+        "no solve".to_string()
+    } else {
+        format!(
+            "solve p50 {:.1} ms, p99 {:.1} ms",
+            percentile(&totals.solve_ms, 50.0),
+            percentile(&totals.solve_ms, 99.0)
+        )
+    };
     println!(
-        "run: {:.1} s, {} planner cycles (solve p50 {:.1} ms, p99 {:.1} ms), {} setpoints ({:.1} Hz), \
+        "run: {:.1} s, {} planner cycles ({solve}), {} setpoints ({:.1} Hz), \
          {} datagrams without MAVLink, final phase {}",
         totals.duration_s,
         totals.cycles,
-        percentile(&totals.solve_ms, 50.0),
-        percentile(&totals.solve_ms, 99.0),
         totals.setpoints_sent,
         totals.setpoints_sent as f64 / totals.duration_s.max(1e-9),
         totals.garbage_datagrams,
