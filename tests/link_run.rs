@@ -1,15 +1,17 @@
 //! `morphoplan run`, the wall-clock daemon: clear errors for a bad endpoint and a port in
 //! use, and the real binary against the simulated autopilot served on a loopback socket
 //! (ephemeral port) in real time. The flight test checks the order of the link's events and
-//! that setpoints arrived; its only timing need is reaching OFFBOARD and arming (≈ 3 s of
-//! link time) within the 7 s `--duration`, and it stops by itself.
+//! that setpoints arrived. It does not depend on how fast this machine is: it reads the
+//! daemon's log until the daemon reports it is armed and flying, then stops it with SIGTERM
+//! (its clean shutdown); a `--duration` of 120 s bounds it if that line never comes.
 
 use morphoplan::config::Config;
 use morphoplan::link::autopilot_sim::{self, SimAutopilot};
 use morphoplan::link::codec::{self, Framer};
 use morphoplan::link::udp::{Endpoint, UdpLink};
 use morphoplan::model::hover_state;
-use std::process::Command;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -101,7 +103,7 @@ fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
         let stop = Arc::clone(&stop);
         std::thread::spawn(move || serve(link, stop))
     };
-    let out = bin()
+    let mut child = bin()
         .args([
             "run",
             "--lidar",
@@ -109,13 +111,26 @@ fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
             "--mavlink",
             &format!("udp:{addr}"),
             "--duration",
-            "10",
+            "120",
         ])
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    let mut err = String::new();
+    for line in BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        err.push_str(&line);
+        err.push('\n');
+        if line.contains("armed: flying") {
+            let pid = child.id().to_string();
+            let killed = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+            assert!(killed.success(), "kill -TERM {pid}");
+        }
+    }
+    let out = child.wait_with_output().unwrap();
     stop.store(true, Ordering::Relaxed);
     let ap = server.join().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
     let text = String::from_utf8_lossy(&out.stdout);
     eprintln!("{err}\n{text}");
     assert!(out.status.success(), "{err}");
@@ -129,13 +144,14 @@ fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
         ap.armed() && ap.main_mode() == codec::PX4_MAIN_MODE_AUTO,
         "released to hold on exit"
     );
-    let rate = ap.setpoints_received as f64 / ap.time_s();
+    // The stream's rate is checked on simulated time in tests/link_loopback.rs; on the wall
+    // clock of a shared machine only its presence is.
     eprintln!(
-        "setpoints at the autopilot: {} in {:.1} s = {rate:.1} Hz",
+        "setpoints at the autopilot: {} in {:.1} s",
         ap.setpoints_received,
         ap.time_s()
     );
-    assert!(rate > 10.0 && ap.setpoints_rejected == 0, "{rate}");
+    assert!(ap.setpoints_received > 0 && ap.setpoints_rejected == 0);
     assert!(text.contains("final phase Active"), "{text}");
 }
 
