@@ -8,6 +8,7 @@ use morphoplan::geom::point_segment_distance;
 use morphoplan::perception::{Scan, ScanPose, Segment, SegmentExtractor};
 use morphoplan::sim::World;
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 fn extractor() -> SegmentExtractor {
     SegmentExtractor::new(&PerceptionConfig::default(), &LidarConfig::default())
@@ -76,10 +77,112 @@ fn partition(ex: &SegmentExtractor) -> Vec<Vec<(u64, u64)>> {
     groups
 }
 
-// The seed is fixed so CI is deterministic. Known open case (found by this test on random seeds,
-// about 1 run in 8, before and after the close-range break rule): a box beside a cylinder seen
-// from ~2.8 m, whose farthest-from-chord point is a stray return in a long run's end window, so
-// the run is not split and one segment cuts across both obstacles. Reported in the issue note.
+/// The property of `segments_lie_on_their_clusters_points` for one scan taken at `pose`.
+fn segments_lie_on_clusters(pose: &ScanPose, scan: &Scan) -> Result<(), TestCaseError> {
+    let mut ex = extractor();
+    let segs = ex.extract(scan, pose).to_vec();
+    let (pts, labels) = (ex.points_ne_m(), ex.labels());
+    for s in &segs {
+        prop_assert!(finite(s));
+        let members: Vec<[f64; 2]> = pts
+            .iter()
+            .zip(labels)
+            .filter(|(_, l)| **l == Some(s.cluster))
+            .map(|(p, _)| *p)
+            .collect();
+        let near = |q: [f64; 2], tol: f64| {
+            members
+                .iter()
+                .any(|p| (p[0] - q[0]).hypot(p[1] - q[1]) <= tol)
+        };
+        // Endpoints are projections of cluster points (residual ≲ 3σ + trimming bound).
+        prop_assert!(near(s.start_m, 0.05) && near(s.end_m, 0.05), "{s:?}");
+        // Every point of the segment lies within ε of its cluster.
+        for k in 0..=20 {
+            let t = k as f64 / 20.0;
+            let q = [
+                s.start_m[0] + t * (s.end_m[0] - s.start_m[0]),
+                s.start_m[1] + t * (s.end_m[1] - s.start_m[1]),
+            ];
+            prop_assert!(near(q, 0.2), "{s:?} at {t}");
+        }
+        // And most points of a cluster of some size lie on a segment of that cluster.
+        if members.len() < 20 {
+            continue;
+        }
+        let on = members
+            .iter()
+            .filter(|p| {
+                segs.iter()
+                    .filter(|t| t.cluster == s.cluster)
+                    .any(|t| point_segment_distance(**p, t.start_m, t.end_m) < 0.05)
+            })
+            .count();
+        prop_assert!(on * 10 >= members.len() * 7, "{on} of {}", members.len());
+    }
+    Ok(())
+}
+
+/// One scan with 1 cm noise and 2 % dropouts of `obstacles` from a level pose at 1.2 m:
+/// the property holds and every segment is within 4 cm of an obstacle boundary.
+fn check_found_case(obstacles: &str, n: f64, e: f64, noise_seed: u64) {
+    let w = world(obstacles);
+    let pose = ScanPose {
+        p_ned_m: [n, e, -1.2],
+        euler_rad: [0.0; 3],
+    };
+    let scan = simulate(&w, &pose, true, noise_seed);
+    segments_lie_on_clusters(&pose, &scan).unwrap_or_else(|err| panic!("{err}"));
+    check_accuracy(&w, &pose, true, noise_seed, &PerceptionConfig::default());
+}
+
+// Cases the property found (shrunk) before the end-window fix in `Run::break_at`: each run's
+// point farthest from its chord sat in an end window, so the run was not split and one segment
+// cut across a corner or from one obstacle to the next.
+
+#[test]
+fn a_box_beside_a_cylinder_at_3_m_is_split_between_them() {
+    // The run starts with two returns on the box's other face: the chord from the first
+    // passes farther from the box corner, in the end window, than from the box–cylinder turn.
+    let obstacles = [
+        boxed(
+            [1.0537845394651553, -3.349796567264041],
+            [0.8887144634738591, 1.2365714150954428],
+            1.428168631601613,
+        ),
+        cylinder(
+            [1.9359919850875302, -2.9759352228127485],
+            0.25872295922691063,
+        ),
+    ];
+    check_found_case(&obstacles.concat(), 0.0, 0.0, 11516954288876542369);
+}
+
+#[test]
+fn a_cylinder_behind_a_thin_box_end_is_not_one_chord() {
+    // The box end and the cylinder are 0.3 m apart, under 2ε: one run from the box end,
+    // whose chord passes farthest from the cylinder's first return, in the end window, so
+    // the whole arc became one chord inside the cylinder.
+    let obstacles = [
+        cylinder(
+            [-1.3865108914739188, 1.1801884456317724],
+            0.38013564707650316,
+        ),
+        boxed(
+            [-0.8086171646350002, 1.418215307164659],
+            [0.96213944242848, 0.05],
+            -1.6688633172389535,
+        ),
+    ];
+    check_found_case(
+        &obstacles.concat(),
+        -0.46964646877871735,
+        0.0,
+        191581155191598526,
+    );
+}
+
+// Seeds are fixed so CI is deterministic.
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 64,
@@ -112,28 +215,7 @@ proptest! {
 
     #[test]
     fn segments_lie_on_their_clusters_points((_w, pose, scan) in random_scene()) {
-        let mut ex = extractor();
-        let segs = ex.extract(&scan, &pose).to_vec();
-        let (pts, labels) = (ex.points_ne_m(), ex.labels());
-        for s in &segs {
-            prop_assert!(finite(s));
-            let members: Vec<[f64; 2]> = pts.iter().zip(labels).filter(|(_, l)| **l == Some(s.cluster)).map(|(p, _)| *p).collect();
-            let near = |q: [f64; 2], tol: f64| members.iter().any(|p| (p[0] - q[0]).hypot(p[1] - q[1]) <= tol);
-            // Endpoints are projections of cluster points (residual ≲ 3σ + trimming bound).
-            prop_assert!(near(s.start_m, 0.05) && near(s.end_m, 0.05), "{s:?}");
-            // Every point of the segment lies within ε of its cluster.
-            for k in 0..=20 {
-                let t = k as f64 / 20.0;
-                let q = [s.start_m[0] + t * (s.end_m[0] - s.start_m[0]), s.start_m[1] + t * (s.end_m[1] - s.start_m[1])];
-                prop_assert!(near(q, 0.2), "{s:?} at {t}");
-            }
-            // And most points of a cluster of some size lie on a segment of that cluster.
-            if members.len() < 20 {
-                continue;
-            }
-            let on = members.iter().filter(|p| segs.iter().filter(|t| t.cluster == s.cluster).any(|t| point_segment_distance(**p, t.start_m, t.end_m) < 0.05)).count();
-            prop_assert!(on * 10 >= members.len() * 7, "{on} of {}", members.len());
-        }
+        segments_lie_on_clusters(&pose, &scan)?;
     }
 
     #[test]

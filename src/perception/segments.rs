@@ -11,8 +11,11 @@
 //!   `baseline_m`: at 0.3 m beams are 3.7 mm apart, below the range noise, so a window of
 //!   a few points measures noise. In a long run the turn must also exceed three standard
 //!   errors of what the sides' residuals explain, and a notch (parallel sides) breaks on
-//!   its deepest point's offset from the chord. The break is refined to the best two-line
-//!   split nearby, and the sides are split again the same way. See `Run::break_at`.
+//!   its deepest point's offset from the chord. When the farthest point is too near an end
+//!   to split at (a stray return, a corner a point from the end), that end is cut back and
+//!   the rest searched again, so it cannot hide a corner inside. The break is refined to
+//!   the best two-line split nearby, and the sides are split again the same way. See
+//!   `Run::break_at` (in `breaks`).
 //!
 //! Each final piece loses end points that lie off the line of its core (grazing returns,
 //! points past a corner; see `Run::trimmed_piece`), is fitted by total least squares
@@ -302,6 +305,24 @@ mod tests {
         let s = run(&kinked(20, 0.05, 10.0));
         assert_eq!(s.len(), 2);
         assert!(dist(s[0].end_m, [1.0, 0.0]) < 1e-9);
+    }
+
+    #[test]
+    fn a_corner_hidden_by_an_end_hook_still_splits() {
+        // A hook (0, −0.2), (0, −0.1) up to the corner (0, 0), a face along north to (1.2, 0),
+        // then a face turning 40° for 0.48 m to (1.568, 0.309). The chord from the first
+        // point to the last passes 0.190 m from the corner (index 2, inside the end window)
+        // and only 0.180 m from the 40° turn at (1.2, 0) (index 32), which must still split.
+        let mut pts = vec![[0.0, -0.2], [0.0, -0.1]];
+        pts.extend((0..=30).map(|i| [i as f64 * 0.04, 0.0]));
+        let (c, s) = (40f64.to_radians().cos(), 40f64.to_radians().sin());
+        pts.extend((1..=12).map(|j| [1.2 + 0.04 * j as f64 * c, 0.04 * j as f64 * s]));
+        let segs = run(&pts);
+        assert_eq!(segs.len(), 2, "{segs:?}");
+        // The hook is trimmed; the faces meet at the turn.
+        assert!(dist(segs[0].start_m, [0.0, 0.0]) < 1e-9, "{segs:?}");
+        assert!(dist(segs[0].end_m, [1.2, 0.0]) < 1e-9 && dist(segs[1].start_m, [1.2, 0.0]) < 1e-9);
+        assert!(dist(segs[1].end_m, pts[44]) < 1e-9, "{segs:?}");
     }
 
     #[test]

@@ -19,28 +19,59 @@ impl Run<'_> {
         Some((line.oriented(self.p(lo), self.p(hi)), rss, spread))
     }
 
-    /// The split point of seq[a..=b] — its point farthest from the chord — if the two
-    /// sides turn by more than the break angle or bend more than `deviation_m` from straight,
-    /// and the turn is significant: more than `BREAK_SIGNIFICANCE` standard errors of the
-    /// turn the sides' own residuals explain. Each side must span at least `baseline_m`, so
-    /// the window grows with the beam density: at close range a few points measure noise.
-    /// In a long run (at least 4 `window_points` + 1 points) the split point must also lie at
+    /// The split point of seq[a..=b], if any: its point farthest from the chord, when
+    /// `is_corner` finds a corner there. Each side must span at least `baseline_m`, so the
+    /// window grows with the beam density: at close range a few points measure noise. In a
+    /// long run (at least 4 `window_points` + 1 points) the split point must also lie at
     /// least `window_points` from either end, so each side's direction averages the noise;
     /// a bend among the last few points is an end effect, left to trimming. A short run (a
     /// small or far obstacle, at least five points) may split at any interior point, so a
     /// pillar's two faces do not become one diagonal; a side too short for a segment is
     /// dropped later.
+    ///
+    /// An end effect (a corner a point or two from an end, a stray return, an end point on
+    /// a neighbouring obstacle behind a gap under `jump_m`) can lie farther from the chord
+    /// than a real corner inside the run, and says nothing about it. So when the farthest
+    /// point is one, that end is cut back to the first point where a split would be allowed
+    /// and the rest searched again under the same window rules (the other end may be cut
+    /// once too, when its own end effect hides the corner next). The end effect stays out of
+    /// the fitted sides, where it would tilt one and fake a turn, and a run is still tested
+    /// at one candidate only, so noise breaks stay as rare as the test makes them.
     pub(super) fn break_at(&self, a: usize, b: usize) -> Option<usize> {
         let full = self.prm.window_points.max(1);
         // Runs shorter than two full windows count their windows as two points.
         let w = if b >= a + 2 * full { full } else { 2 };
+        let long = b >= a + 4 * w;
+        // Each end is cut back at most once, to the first point past k where a split would
+        // be allowed: the bounds of the stretch searched, and whether each end was cut.
+        let (mut lo, mut hi, mut cut_lo, mut cut_hi) = (a, b, false, false);
+        loop {
+            let (k, off_k) = self.farthest_from_chord(lo, hi, w)?;
+            let ok = |j: &usize| self.admissible(lo, hi, w, long, *j);
+            if ok(&k) {
+                return self
+                    .is_corner(lo, hi, k, long, off_k)
+                    .then(|| self.refine(lo, hi, k, w));
+            }
+            if k - lo <= hi - k && !cut_lo {
+                (lo, cut_lo) = ((k + 1..hi).find(ok)?, true);
+            } else if k - lo > hi - k && !cut_hi {
+                (hi, cut_hi) = ((lo + 1..k).rev().find(ok)?, true);
+            } else {
+                return None;
+            }
+        }
+    }
+
+    /// The interior point of seq[a..=b] farthest from the chord and its distance from it, m
+    /// (from seq[a] when the chord is degenerate); `None` for a run under two windows `w`.
+    fn farthest_from_chord(&self, a: usize, b: usize, w: usize) -> Option<(usize, f64)> {
         if b < a + 2 * w {
             return None;
         }
         let (pa, pb) = (self.p(a), self.p(b));
         let chord = [pb[0] - pa[0], pb[1] - pa[1]];
         let len = chord[0].hypot(chord[1]);
-        // Distance from the chord (from pa when the chord is degenerate).
         let off = |k: usize| {
             let p = self.p(k);
             let d = [p[0] - pa[0], p[1] - pa[1]];
@@ -51,27 +82,38 @@ impl Run<'_> {
             }
         };
         let k = (a + 1..b).max_by(|&i, &j| off(i).total_cmp(&off(j)))?;
-        // In a long run the split point must keep `w` points to either end, and in any run
-        // `baseline_m`: a bend among the end points is an end effect, left to trimming.
-        let long = b >= a + 4 * w;
-        let base = self.prm.baseline_m;
-        if (long && !(a + w..=b - w).contains(&k))
-            || dist(pa, self.p(k)).min(dist(self.p(k), pb)) < base
-        {
-            return None;
-        }
+        Some((k, off(k)))
+    }
+
+    /// Whether seq[a..=b] may split at k: k keeps `baseline_m` to either end and, in a long
+    /// run, `w` points.
+    fn admissible(&self, a: usize, b: usize, w: usize, long: bool, k: usize) -> bool {
+        let (pa, pk, pb) = (self.p(a), self.p(k), self.p(b));
+        (!long || (a + w..=b - w).contains(&k))
+            && dist(pa, pk).min(dist(pk, pb)) >= self.prm.baseline_m
+    }
+
+    /// Whether the sides of seq[a..=b] at k (which lies `off_k_m` from the chord) turn by
+    /// more than the break angle or bend more than `deviation_m` from straight, and the turn
+    /// is significant: more than `BREAK_SIGNIFICANCE` standard errors of the turn the sides'
+    /// own residuals explain; or whether k is the bottom of a notch.
+    fn is_corner(&self, a: usize, b: usize, k: usize, long: bool, off_k_m: f64) -> bool {
         // In a long run the sides leave point k out: it is the run's most extreme point, and
         // as the shared end of both fits it would tilt them apart on a noisy straight face.
         // A short run has too few points to spare one, and shares it.
         let gap = usize::from(long);
-        let ((d1, rss1, spread1), (d2, rss2, spread2)) =
-            (self.side(a, k - gap)?, self.side(k + gap, b)?);
+        let (Some((d1, rss1, spread1)), Some((d2, rss2, spread2))) =
+            (self.side(a, k - gap), self.side(k + gap, b))
+        else {
+            return false;
+        };
         let turn = directed_angle(d1, d2);
         // Sides of lengths l1, l2 meeting at that turn bend l1 · l2 · sin(turn) / chord from
         // the chord: for an arc split in the middle chord · turn / 4 (sagitta R·turn²/2 with
         // chord 2R·turn), and a short side against a long one bends less than that.
-        let (l1, l2) = (dist(pa, self.p(k)), dist(self.p(k), pb));
-        let deviation = l1 * l2 * turn.min(FRAC_PI_2).sin() / len.max(1e-12);
+        let (pa, pk, pb) = (self.p(a), self.p(k), self.p(b));
+        let (l1, l2) = (dist(pa, pk), dist(pk, pb));
+        let deviation = l1 * l2 * turn.min(FRAC_PI_2).sin() / dist(pa, pb).max(1e-12);
         let bends = turn > self.prm.break_angle_rad || deviation > self.prm.deviation_m;
         // Noise variance per point from both sides (two parameters each), and the variance
         // of each side's direction, σ² / spread. Residuals beyond `deviation_m` are not
@@ -82,7 +124,7 @@ impl Run<'_> {
         let turn_sd = (var * (1.0 / spread1.max(1e-12) + 1.0 / spread2.max(1e-12))).sqrt();
         // A notch (a face, a recess, a parallel face) has parallel sides and no turn, but
         // its deepest point lies off the chord by far more than the noise.
-        let notch = off(k)
+        let notch = off_k_m
             > self
                 .prm
                 .deviation_m
@@ -91,7 +133,7 @@ impl Run<'_> {
         // its few residuals say little about the noise, and `baseline_m` already keeps a
         // dense short run whole.
         let significant = bends && (!long || turn > BREAK_SIGNIFICANCE * turn_sd);
-        (significant || notch).then(|| self.refine(a, b, k, w))
+        significant || notch
     }
 
     /// The break point near `k` (within `baseline_m`, keeping `w` points a side) that fits
