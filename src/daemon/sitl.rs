@@ -15,8 +15,8 @@ use crate::link::autopilot_sim::{self, SimAutopilot};
 use crate::link::codec::{self, Framer};
 use crate::link::udp::{Endpoint, UdpError, UdpLink};
 use crate::link::Phase;
+use crate::model::ix;
 use crate::model::VehicleParams;
-use crate::model::{hover_state, ix};
 use crate::mpc::Clock;
 use crate::sim::metrics::{footprint_clearance_m, Metrics};
 use crate::sim::runner::{self, PLANNER_RATE_HZ};
@@ -71,19 +71,9 @@ pub fn run(
     clock: &dyn Clock,
     observer: &mut dyn FnMut(&Cycle),
 ) -> Result<SitlResult, UdpError> {
-    let mut planner_cfg = cfg.clone();
-    if !cfg.sim.wall_clock_budget {
-        planner_cfg.mpc.time_budget_ms = f64::INFINITY;
-    }
+    let planner_cfg = runner::planner_config(cfg);
     let prm = VehicleParams::from(&cfg.vehicle);
-    let x0 = hover_state(
-        [
-            world.start.position_m[0],
-            world.start.position_m[1],
-            -world.start.altitude_m,
-        ],
-        world.start.yaw_rad,
-    );
+    let x0 = world.start_state();
     let wps = world.reference.waypoints_m.clone();
     let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()));
     let mut ap = SimAutopilot::new(cfg, x0);

@@ -80,6 +80,15 @@ fn bind(addr: SocketAddr) -> Result<UdpSocket, UdpError> {
     })
 }
 
+/// A full socket buffer, or an ICMP "refused" from a peer that is not up yet: UDP may drop
+/// the datagram, and the link carries on.
+fn transient(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        ErrorKind::WouldBlock | ErrorKind::ConnectionRefused
+    )
+}
+
 impl UdpLink {
     /// Binds the endpoint (non-blocking).
     ///
@@ -134,14 +143,7 @@ impl UdpLink {
         };
         match self.socket.send_to(bytes, peer) {
             Ok(_) => Ok(true),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::ConnectionRefused
-                ) =>
-            {
-                Ok(false)
-            }
+            Err(e) if transient(&e) => Ok(false),
             Err(e) => Err(e),
         }
     }
@@ -158,14 +160,7 @@ impl UdpLink {
                 }
                 Ok(Some(&self.buf[..n]))
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::ConnectionRefused
-                ) =>
-            {
-                Ok(None)
-            }
+            Err(e) if transient(&e) => Ok(None),
             Err(e) => Err(e),
         }
     }
@@ -189,14 +184,7 @@ impl UdpLink {
                 }
                 Ok(Some(&self.buf[..n]))
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::ConnectionRefused
-                ) =>
-            {
-                Ok(None)
-            }
+            Err(e) if transient(&e) || e.kind() == ErrorKind::TimedOut => Ok(None),
             Err(e) => Err(e),
         }
     }

@@ -13,7 +13,7 @@ use super::world::World;
 use crate::config::Config;
 use crate::link::setpoint::{self, Setpoint};
 use crate::model::footprint::Footprint;
-use crate::model::{hover_state, ix, State, VehicleParams};
+use crate::model::{ix, State, VehicleParams};
 use crate::mpc::{Clock, Planner, PlannerInput, PlannerOutput};
 use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
 
@@ -80,6 +80,16 @@ pub(crate) struct Stats {
     dev_n: usize,
 }
 
+/// The planner's config in the simulator: without a wall-clock budget unless
+/// `sim.wall_clock_budget` (the iteration cap alone then stops the SQP, so runs reproduce).
+pub fn planner_config(cfg: &Config) -> Config {
+    let mut planner_cfg = cfg.clone();
+    if !cfg.sim.wall_clock_budget {
+        planner_cfg.mpc.time_budget_ms = f64::INFINITY;
+    }
+    planner_cfg
+}
+
 /// Runs `world` under `cfg` until the goal is reached or `duration_s` runs out.
 pub fn run(
     world: &World,
@@ -88,20 +98,10 @@ pub fn run(
     observer: &mut dyn FnMut(&CycleEvent),
 ) -> SimResult {
     let prm = VehicleParams::from(&cfg.vehicle);
-    let x0 = hover_state(
-        [
-            world.start.position_m[0],
-            world.start.position_m[1],
-            -world.start.altitude_m,
-        ],
-        world.start.yaw_rad,
-    );
+    let x0 = world.start_state();
     let mut plant = Plant::new(&prm, &cfg.sim, x0);
     let mut follower = Follower::new(&prm, &cfg.sim);
-    let mut planner_cfg = cfg.clone();
-    if !cfg.sim.wall_clock_budget {
-        planner_cfg.mpc.time_budget_ms = f64::INFINITY;
-    }
+    let planner_cfg = planner_config(cfg);
     let mut planner = Planner::new(&planner_cfg);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
     let mut extractor = SegmentExtractor::new(&cfg.perception, &cfg.lidar);

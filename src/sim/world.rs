@@ -124,6 +124,12 @@ pub enum WorldError {
 }
 
 impl World {
+    /// The vehicle at the scenario's start: hovering at its position, altitude and yaw.
+    pub fn start_state(&self) -> crate::model::State {
+        let p = self.start.position_m;
+        crate::model::hover_state([p[0], p[1], -self.start.altitude_m], self.start.yaw_rad)
+    }
+
     /// Reads and validates a scenario file.
     ///
     /// # Errors
