@@ -80,12 +80,14 @@ fn bind(addr: SocketAddr) -> Result<UdpSocket, UdpError> {
     })
 }
 
-/// A full socket buffer, or an ICMP "refused" from a peer that is not up yet: UDP may drop
-/// the datagram, and the link carries on.
+/// A full socket buffer, an ICMP "refused" from a peer that is not up yet, or a call cut short
+/// by a signal (SIGINT/SIGTERM, which the daemon answers with a clean shutdown; a socket with a
+/// receive timeout is not restarted after a signal): UDP may drop the datagram, and the link
+/// carries on.
 fn transient(e: &std::io::Error) -> bool {
     matches!(
         e.kind(),
-        ErrorKind::WouldBlock | ErrorKind::ConnectionRefused
+        ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
     )
 }
 
@@ -193,6 +195,22 @@ impl UdpLink {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_signal_or_a_full_buffer_is_not_a_link_error() {
+        // GIVEN the errors a daemon meets when SIGTERM lands in a recv, or the buffer is full
+        for kind in [
+            ErrorKind::Interrupted,
+            ErrorKind::WouldBlock,
+            ErrorKind::ConnectionRefused,
+        ] {
+            assert!(transient(&std::io::Error::from(kind)), "{kind:?}");
+        }
+        // THEN a real failure still is one
+        assert!(!transient(&std::io::Error::from(
+            ErrorKind::PermissionDenied
+        )));
+    }
 
     #[test]
     fn endpoint_strings_parse_or_say_what_is_wrong() {
