@@ -12,11 +12,11 @@ use std::path::{Path, PathBuf};
 /// Why a scan file could not be read. Every variant names the file; lines are 1-based.
 #[derive(Debug, thiserror::Error)]
 pub enum ScanCsvError {
-    #[error("{file}: cannot read: {source}")]
+    // The OS error is in the message, not a `source`, so an error chain prints it once.
+    #[error("{file}: cannot read: {error}")]
     Io {
         file: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{file}:1: expected the header `{expected}`, found {found:?}")]
     Header {
@@ -50,9 +50,9 @@ pub fn read_scans_csv(path: &Path) -> Result<Vec<Scan>, ScanCsvError> {
 }
 
 fn read(path: &Path) -> Result<String, ScanCsvError> {
-    std::fs::read_to_string(path).map_err(|source| ScanCsvError::Io {
+    std::fs::read_to_string(path).map_err(|error| ScanCsvError::Io {
         file: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
