@@ -62,5 +62,9 @@ fn missing_file_is_an_error_naming_it() {
         err.contains("tests/data/does_not_exist.toml: cannot read"),
         "{err}"
     );
-    assert_eq!(err.matches("os error").count(), 1, "the OS error once: {err}");
+    assert_eq!(
+        err.matches("os error").count(),
+        1,
+        "the OS error once: {err}"
+    );
 }

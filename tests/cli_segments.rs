@@ -119,7 +119,11 @@ fn bad_pose_missing_file_and_bad_config_exit_2() {
     let (code, _, err) = segments(&["tests/data/nope.csv"]);
     assert_eq!(code, 2);
     assert!(err.contains("tests/data/nope.csv: cannot read"), "{err}");
-    assert_eq!(err.matches("os error").count(), 1, "the OS error once: {err}");
+    assert_eq!(
+        err.matches("os error").count(),
+        1,
+        "the OS error once: {err}"
+    );
     let (code, _, err) = segments(&[
         "tests/data/scan_wall.csv",
         "--config",

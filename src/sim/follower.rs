@@ -104,7 +104,6 @@ impl Follower {
         let roll_d = (right / norm).clamp(-1.0, 1.0).asin();
         let pitch_d = (-fwd).atan2(-w[2]);
         let thrust = self.prm.mass_kg * norm / self.effectiveness;
-        self.last = Some((thrust, x[ix::ROLL], x[ix::PITCH], x[ix::VD]));
         let wn = self.att_wn;
         let (kp, kd) = (wn * wn, 1.8 * wn);
         let (kpy, kdy) = (0.25 * kp, 0.9 * wn);
@@ -113,7 +112,14 @@ impl Follower {
             kp * (pitch_d - x[ix::PITCH]) - kd * x[ix::Q],
             kpy * wrap_pi(sp.yaw_rad - x[ix::YAW]) - kdy * x[ix::R],
         ];
-        self.allocate(x, thrust, acc)
+        let u = self.allocate(x, thrust, acc);
+        // A rotor at its bound did not give the thrust asked for: the estimator skips that
+        // period rather than learn the saturation as a heavier vehicle (and wind up).
+        let saturated = u
+            .iter()
+            .any(|&v| v <= self.prm.thrust_min_n || v >= self.prm.thrust_max_n);
+        self.last = (!saturated).then_some((thrust, x[ix::ROLL], x[ix::PITCH], x[ix::VD]));
+        u
     }
 
     /// u = M(α)⁻¹ [T, τ] with τ = I(α) ω̇ + ω × I(α) ω; each rotor clamped to its bounds.
@@ -198,6 +204,12 @@ mod tests {
     /// Hovers a plant `mass_scale` heavier than the model for `secs`; returns the largest
     /// altitude sag and the follower's final effectiveness estimate.
     fn hover_heavy(mass_scale: f64, hte_tau_s: f64, secs: f64) -> (f64, f64) {
+        fly_to_altitude(mass_scale, hte_tau_s, secs, 1.0)
+    }
+
+    /// From hover at 1 m, holds a setpoint at `alt_m` for `secs`; returns the largest sag below
+    /// 1 m and the follower's final effectiveness estimate.
+    fn fly_to_altitude(mass_scale: f64, hte_tau_s: f64, secs: f64, alt_m: f64) -> (f64, f64) {
         use crate::sim::plant::Plant;
         let prm = VehicleParams::default();
         let cfg = SimConfig {
@@ -209,7 +221,7 @@ mod tests {
         let mut plant = Plant::new(&prm, &cfg, x0);
         let mut fol = Follower::new(&prm, &cfg);
         let sp = Setpoint {
-            p_ned_m: [0.0, 0.0, -1.0],
+            p_ned_m: [0.0, 0.0, -alt_m],
             ..Default::default()
         };
         let (dt, every) = (1.0 / 600.0, 5);
@@ -240,6 +252,14 @@ mod tests {
         // AND a right model stays at 1
         let (_, k1) = hover_heavy(1.0, 0.5, 4.0);
         assert!((k1 - 1.0).abs() < 1e-3, "{k1}");
+    }
+
+    #[test]
+    fn saturated_rotors_do_not_wind_up_the_hover_thrust_estimate() {
+        // GIVEN a right model asked to climb 30 m at once: the rotors sit at their maximum
+        let (_, k) = fly_to_altitude(1.0, 0.5, 1.0, 31.0);
+        // THEN the estimate does not read the missing thrust as a heavier vehicle
+        assert!((k - 1.0).abs() < 0.02, "effectiveness {k}");
     }
 
     #[test]
