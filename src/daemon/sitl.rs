@@ -18,7 +18,7 @@ use crate::link::Phase;
 use crate::model::ix;
 use crate::model::VehicleParams;
 use crate::mpc::Clock;
-use crate::sim::metrics::{footprint_clearance_m, Metrics};
+use crate::sim::metrics::Metrics;
 use crate::sim::runner::{self, PLANNER_RATE_HZ};
 use crate::sim::{LidarSim, World};
 
@@ -80,20 +80,15 @@ pub fn run(
     let mut ap_framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
     let mut sk = sockets()?;
-    let mut st = runner::Stats::default();
+    let mut st = runner::Stats::new();
     let mut fig = LinkFigures::default();
     let dt = ap.plant_dt_s();
     let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
     let steps = (world.duration_s / dt).ceil() as usize;
-    let goal = world.goal.position_m;
-    let (mut min_clear, mut max_alpha, mut reached) = (f64::INFINITY, 0.0f64, None);
     for step in 0..=steps {
         let t = step as f64 * dt;
         let x = *ap.state();
-        min_clear = min_clear.min(footprint_clearance_m(world, &prm, &x));
-        max_alpha = max_alpha.max(x[ix::ALPHA]);
-        if (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m {
-            reached = Some(t);
+        if st.plant_step(world, &prm, &x, t) {
             break;
         }
         while let Some(d) = sk.autopilot.try_recv()? {
@@ -130,7 +125,7 @@ pub fn run(
     fig.setpoints_rejected = ap.setpoints_rejected;
     fig.setpoint_rate_hz = ap.setpoints_received as f64 / t_end;
     fig.final_phase = format!("{:?}", comp.link.offboard().phase());
-    let metrics = runner::summarize(world, cfg, &st, reached, min_clear, max_alpha);
+    let metrics = runner::summarize(world, cfg, &st);
     Ok(SitlResult { metrics, link: fig })
 }
 

@@ -68,8 +68,7 @@ impl Gust {
     }
 }
 
-/// Planner and deviation statistics of a run (shared with the SITL loop).
-#[derive(Default)]
+/// Planner, deviation and plant-step statistics of a run (shared with the SITL loop).
 pub(crate) struct Stats {
     solve_ms: Vec<f64>,
     iterations: usize,
@@ -78,6 +77,45 @@ pub(crate) struct Stats {
     dev_sum: f64,
     dev_max: f64,
     dev_n: usize,
+    min_clear: f64,
+    max_alpha: f64,
+    reached: Option<f64>,
+}
+
+impl Stats {
+    pub(crate) fn new() -> Self {
+        Self {
+            solve_ms: Vec::new(),
+            iterations: 0,
+            failures: 0,
+            misses: 0,
+            dev_sum: 0.0,
+            dev_max: 0.0,
+            dev_n: 0,
+            min_clear: f64::INFINITY,
+            max_alpha: 0.0,
+            reached: None,
+        }
+    }
+
+    /// One plant step of the vehicle at `x`: footprint clearance and joint angle; true (and
+    /// the time kept) once it is within the goal's tolerance.
+    pub(crate) fn plant_step(
+        &mut self,
+        world: &World,
+        prm: &VehicleParams,
+        x: &State,
+        t_s: f64,
+    ) -> bool {
+        self.min_clear = self.min_clear.min(footprint_clearance_m(world, prm, x));
+        self.max_alpha = self.max_alpha.max(x[ix::ALPHA]);
+        let goal = world.goal.position_m;
+        let at_goal = (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m;
+        if at_goal {
+            self.reached = Some(t_s);
+        }
+        at_goal
+    }
 }
 
 /// The planner's config in the simulator: without a wall-clock budget unless
@@ -116,9 +154,8 @@ pub fn run(
     let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
     let wps = &world.reference.waypoints_m;
     let lead = cfg.link.setpoint_lead_s;
-    let goal = world.goal.position_m;
     let steps = (world.duration_s / dt).ceil() as usize;
-    let mut st = Stats::default();
+    let mut st = Stats::new();
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -129,14 +166,10 @@ pub fn run(
         },
     );
     let (mut u_cmd, mut next_fol) = ([prm.hover_thrust_n(); 4], 0.0);
-    let (mut min_clear, mut max_alpha, mut reached) = (f64::INFINITY, 0.0f64, None);
     for step in 0..=steps {
         let t = step as f64 * dt;
         let x = plant.x;
-        min_clear = min_clear.min(footprint_clearance_m(world, &prm, &x));
-        max_alpha = max_alpha.max(x[ix::ALPHA]);
-        if (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m {
-            reached = Some(t);
+        if st.plant_step(world, &prm, &x, t) {
             break;
         }
         if step % plan_every == 0 {
@@ -191,7 +224,7 @@ pub fn run(
     }
     let x = plant.x;
     trace.path_ne_m.push([x[0], x[1]]);
-    let metrics = summarize(world, cfg, &st, reached, min_clear, max_alpha);
+    let metrics = summarize(world, cfg, &st);
     SimResult { metrics, trace }
 }
 
@@ -220,14 +253,8 @@ pub(crate) fn record_cycle(
     st.dev_n += 1;
 }
 
-pub(crate) fn summarize(
-    world: &World,
-    cfg: &Config,
-    st: &Stats,
-    reached: Option<f64>,
-    min_clear: f64,
-    max_alpha: f64,
-) -> Metrics {
+pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
+    let (reached, min_clear, max_alpha) = (st.reached, st.min_clear, st.max_alpha);
     let collided = min_clear <= 0.0;
     let cycles = st.solve_ms.len();
     let mut m = Metrics {
