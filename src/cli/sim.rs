@@ -97,7 +97,7 @@ pub fn summary(m: &Metrics) -> String {
     format!(
         "scenario {} (reduction factor {}, seed {})\n\
          reached goal {}  collided {}  time to goal {}\n\
-         min clearance {:.3} m  mean deviation {:.3} m  max deviation {:.3} m  max joint angle {:.3} rad\n\
+         min clearance {}  mean deviation {:.3} m  max deviation {:.3} m  max joint angle {:.3} rad\n\
          planner: {} cycles, solve p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms, {:.2} SQP iterations/cycle, \
          {} failures, {} deadline misses\n\
          expectations: {verdict}",
@@ -107,7 +107,7 @@ pub fn summary(m: &Metrics) -> String {
         m.reached_goal,
         m.collided,
         m.time_to_goal_s.map_or("-".into(), |t| format!("{t:.1} s")),
-        m.min_clearance_m,
+        clearance(m, " m"),
         m.mean_deviation_m,
         m.max_deviation_m,
         m.max_joint_angle_rad,
@@ -249,7 +249,7 @@ pub fn table(rows: &[Metrics]) -> String {
     );
     for m in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.1} / {:.1} | {:.2} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.1} / {:.1} | {:.2} | {} |\n",
             m.scenario,
             if m.crf { "on" } else { "off" },
             if m.success {
@@ -260,7 +260,7 @@ pub fn table(rows: &[Metrics]) -> String {
                 "no"
             },
             m.time_to_goal_s.map_or("-".into(), |t| format!("{t:.1}")),
-            m.min_clearance_m,
+            clearance(m, ""),
             m.mean_deviation_m,
             m.max_joint_angle_rad,
             m.planner.solve_ms_p50,
@@ -270,4 +270,39 @@ pub fn table(rows: &[Metrics]) -> String {
         );
     }
     s
+}
+
+/// The min clearance with `unit`, or "no obstacle" in a world without one (it is infinite).
+fn clearance(m: &Metrics, unit: &str) -> String {
+    if m.min_clearance_m.is_finite() {
+        format!("{:.3}{unit}", m.min_clearance_m)
+    } else {
+        "no obstacle".into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_world_without_obstacles_says_so_instead_of_inf() {
+        let mut m = Metrics {
+            min_clearance_m: f64::INFINITY,
+            ..Metrics::default()
+        };
+        assert!(
+            summary(&m).contains("min clearance no obstacle"),
+            "{}",
+            summary(&m)
+        );
+        assert!(table(&[m.clone()]).contains("| no obstacle |"));
+        m.min_clearance_m = 0.0341;
+        assert!(
+            summary(&m).contains("min clearance 0.034 m"),
+            "{}",
+            summary(&m)
+        );
+        assert!(table(&[m]).contains("| 0.034 |"));
+    }
 }

@@ -33,7 +33,7 @@ pub fn distance_to_polyline_m(p: [f64; 2], wps: &[[f64; 3]]) -> f64 {
 }
 
 /// Planner statistics over a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct PlannerStats {
     pub cycles: usize,
     pub solve_ms_p50: f64,
@@ -47,7 +47,7 @@ pub struct PlannerStats {
 }
 
 /// Everything `morphoplan sim --json` reports.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Metrics {
     pub scenario: String,
     pub crf: bool,
