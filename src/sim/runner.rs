@@ -1,5 +1,6 @@
-//! The closed loop, exactly as the daemon runs the planner: at 10 Hz a ray-cast scan → segment
-//! extraction → `Planner::step` → setpoint shaping; between cycles the follower at its rate
+//! The closed loop, through the daemon's own planning stage ([`PlanStage`]): at 10 Hz a
+//! ray-cast scan → segment extraction → `Planner::step` → setpoint shaping; between cycles the
+//! follower at its rate
 //! and the plant at its rate. Simulated time; the planner sees only its LiDAR, never the
 //! scenario geometry. Pure: the wall clock for solve times is passed in, and progress, pacing
 //! and recording happen in the caller's observer.
@@ -11,11 +12,12 @@ use super::plant::Plant;
 use super::rng::Rng;
 use super::world::World;
 use crate::config::Config;
+use crate::daemon::companion::PlanStage;
 use crate::link::setpoint::{self, Setpoint};
 use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
-use crate::mpc::{Clock, Planner, PlannerInput, PlannerOutput};
-use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
+use crate::mpc::{Clock, PlannerOutput};
+use crate::perception::{Scan, Segment};
 
 /// The planner rate, Hz (DESIGN.md: 10 Hz).
 pub const PLANNER_RATE_HZ: f64 = 10.0;
@@ -140,9 +142,8 @@ pub fn run(
     let mut plant = Plant::new(&prm, &cfg.sim, x0);
     let mut follower = Follower::new(&prm, &cfg.sim);
     let planner_cfg = planner_config(cfg);
-    let mut planner = Planner::new(&planner_cfg);
+    let mut stage = PlanStage::new(cfg, &planner_cfg, Some(world.reference.waypoints_m.clone()));
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
-    let mut extractor = SegmentExtractor::new(&cfg.perception, &cfg.lidar);
     let mut rng = Rng::new(cfg.sim.seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut gust = Gust {
         a: [0.0; 2],
@@ -173,34 +174,23 @@ pub fn run(
             break;
         }
         if step % plan_every == 0 {
-            let pose = ScanPose {
-                p_ned_m: [x[0], x[1], x[2]],
-                euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
-            };
-            let scan = lidar.scan(world, pose.p_ned_m, pose.euler_rad, t);
-            let segs = extractor.extract(&scan, &pose).to_vec();
-            let out = planner.step(&PlannerInput {
-                state: x,
-                segments: &segs,
-                reference: wps,
-                time_s: t,
-                clock,
-            });
-            record_cycle(&mut st, &out, [x[0], x[1]], wps);
-            if let Ok(o) = &out {
+            let scan = lidar.scan(
+                world,
+                [x[ix::PN], x[ix::PE], x[ix::PD]],
+                [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+                t,
+            );
+            // The daemon's own perception and planning stage.
+            let mut c = stage.cycle(x, &scan, t, clock);
+            record_cycle(&mut st, &c.output, [x[0], x[1]], wps);
+            if let Ok(o) = &c.output {
                 plan = Some(o.plan.clone());
             }
             if let Some(p) = &plan {
                 sp = setpoint::sample(p, t + lead);
             }
-            observer(&CycleEvent {
-                t_s: t,
-                state: &x,
-                scan: &scan,
-                segments: &segs,
-                output: &out,
-                setpoint: &sp,
-            });
+            c.setpoint = sp;
+            observer(&c.as_event());
         } else if let Some(p) = &plan {
             // Between cycles the setpoint moves along the latest plan (on a cycle it was just
             // sampled above).
