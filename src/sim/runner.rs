@@ -1,8 +1,8 @@
 //! The closed loop, through the daemon's own planning stage ([`PlanStage`]): at 10 Hz a
 //! ray-cast scan → segment extraction → `Planner::step` → setpoint shaping; between cycles the
 //! follower and the plant at their rates. Simulated time; the planner sees only its LiDAR,
-//! never the scenario geometry. Pure: the wall clock for solve times is passed in, and progress, pacing
-//! and recording happen in the caller's observer.
+//! never the scenario geometry. Pure: the wall clock for solve times is passed in, and
+//! progress, pacing and recording happen in the caller's observer.
 
 use super::follower::Follower;
 use super::lidar::LidarSim;
