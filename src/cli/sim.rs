@@ -98,6 +98,7 @@ pub fn summary(m: &Metrics) -> String {
         "scenario {} (reduction factor {}, seed {})\n\
          reached goal {}  collided {}  time to goal {}\n\
          min clearance {}  mean deviation {:.3} m  max deviation {:.3} m  max joint angle {:.3} rad\n\
+         first contact {}  min planned clearance {}\n\
          planner: {} cycles, solve p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms, {:.2} SQP iterations/cycle, \
          {} failures, {} deadline misses\n\
          expectations: {verdict}",
@@ -111,6 +112,9 @@ pub fn summary(m: &Metrics) -> String {
         m.mean_deviation_m,
         m.max_deviation_m,
         m.max_joint_angle_rad,
+        m.first_contact.as_ref().map_or("none".into(), contact_text),
+        m.min_planned_clearance_m
+            .map_or("no obstacle".into(), |c| format!("{c:.3} m")),
         p.cycles,
         p.solve_ms_p50,
         p.solve_ms_p99,
@@ -118,6 +122,14 @@ pub fn summary(m: &Metrics) -> String {
         p.sqp_iterations_mean,
         p.failures,
         p.deadline_misses,
+    )
+}
+
+/// One line on a contact: when, where, what touched what, how deep.
+fn contact_text(c: &morphoplan::sim::metrics::Contact) -> String {
+    format!(
+        "at t {:.2} s (north {:.2}, east {:.2}): {} on obstacles[{}], {:.3} m deep",
+        c.t_s, c.p_ne_m[0], c.p_ne_m[1], c.part, c.obstacle, c.depth_m
     )
 }
 

@@ -138,6 +138,22 @@ pub struct MpcConfig {
     pub tilt_max_deg: f64,
     /// Clarabel's iteration cap per QP. Default 50; [5, 1000].
     pub qp_max_iterations: u32,
+    /// Clarabel's gap and feasibility tolerance for the SQP's subproblems. Default 1e-6;
+    /// [1e-10, 1e-3].
+    pub qp_tolerance: f64,
+    /// Footprint clearance constraints: every prop disc keeps prop radius +
+    /// `safety.clearance_margin_m` from the seen segments. Default true; false gives the
+    /// paper's soft-cost planner (the obstacle cost alone).
+    pub clearance_constraints: bool,
+    /// Clearance rows per prop disc and stage: its nearest segments. Default 2; [1, 8].
+    pub clearance_segments_per_disc: usize,
+    /// Segments farther than this from a disc centre get no row, m. Default 1.0; > 0.
+    pub clearance_look_radius_m: f64,
+    /// ℓ1 penalty per metre of clearance slack (cost units). Default 1000; > 0.
+    pub clearance_penalty: f64,
+    /// Depth of the solid the clearance rows assume behind each seen face, m. Default 0.2;
+    /// (0, 5].
+    pub clearance_face_depth_m: f64,
 }
 
 impl Default for MpcConfig {
@@ -155,6 +171,12 @@ impl Default for MpcConfig {
             levenberg_marquardt: 1e-4,
             tilt_max_deg: 30.0,
             qp_max_iterations: 50,
+            qp_tolerance: 1e-6,
+            clearance_constraints: true,
+            clearance_segments_per_disc: 2,
+            clearance_look_radius_m: 1.0,
+            clearance_penalty: 1000.0,
+            clearance_face_depth_m: 0.2,
         }
     }
 }
@@ -193,6 +215,21 @@ impl MpcConfig {
             "must be in (0, 89]",
         );
         c.within_int("qp_max_iterations", self.qp_max_iterations as u64, 5, 1000);
+        c.within("qp_tolerance", self.qp_tolerance, 1e-10, 1e-3);
+        c.within_int(
+            "clearance_segments_per_disc",
+            self.clearance_segments_per_disc as u64,
+            1,
+            8,
+        );
+        c.positive("clearance_look_radius_m", self.clearance_look_radius_m);
+        c.positive("clearance_penalty", self.clearance_penalty);
+        c.rule(
+            self.clearance_face_depth_m > 0.0 && self.clearance_face_depth_m <= 5.0,
+            "clearance_face_depth_m",
+            self.clearance_face_depth_m,
+            "must be in (0, 5]",
+        );
     }
 }
 
@@ -701,6 +738,9 @@ pub struct SafetyConfig {
     pub fallback_after_failures: usize,
     /// Deceleration of the braking plan, m/s². Default 1.0; > 0.
     pub brake_decel_mps2: f64,
+    /// Distance each prop disc of a plan keeps from the seen obstacle segments beyond the
+    /// prop radius (`mpc.clearance_constraints`), m. Default 0.03; [0, 0.5].
+    pub clearance_margin_m: f64,
 }
 
 impl Default for SafetyConfig {
@@ -708,6 +748,7 @@ impl Default for SafetyConfig {
         Self {
             fallback_after_failures: 3,
             brake_decel_mps2: 1.0,
+            clearance_margin_m: 0.03,
         }
     }
 }
@@ -722,6 +763,7 @@ impl SafetyConfig {
             100,
         );
         c.positive("brake_decel_mps2", self.brake_decel_mps2);
+        c.within("clearance_margin_m", self.clearance_margin_m, 0.0, 0.5);
     }
 }
 

@@ -80,7 +80,7 @@ pub fn run(
     let mut ap_framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
     let mut sk = sockets()?;
-    let mut st = runner::Stats::new();
+    let mut st = runner::Stats::new(world, &prm);
     let mut fig = LinkFigures::default();
     let dt = ap.plant_dt_s();
     let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
@@ -88,7 +88,7 @@ pub fn run(
     for step in 0..=steps {
         let t = step as f64 * dt;
         let x = *ap.state();
-        if st.plant_step(world, &prm, &x, t) {
+        if st.plant_step(&x, t) {
             break;
         }
         while let Some(d) = sk.autopilot.try_recv()? {
@@ -111,7 +111,7 @@ pub fn run(
                 t,
             );
             if let Some(c) = comp.plan_cycle(&scan, t, clock) {
-                runner::record_cycle(&mut st, &c.output, [x[0], x[1]], &wps);
+                st.record_cycle(&c.output, [x[0], x[1]], &wps);
                 observer(&c);
             }
         }

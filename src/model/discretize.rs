@@ -42,7 +42,7 @@ impl Discretizer {
         }
     }
 
-    fn integrate<T: Real>(&self, x: &[T; NX], u: &[T; NU]) -> [T; NX] {
+    pub(super) fn integrate<T: Real>(&self, x: &[T; NX], u: &[T; NU]) -> [T; NX] {
         let h = self.dt_s / self.substeps as f64;
         let mut x = *x;
         for _ in 0..self.substeps {

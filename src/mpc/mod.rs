@@ -1,6 +1,7 @@
 //! The nonlinear MPC: a Gauss–Newton SQP over the 14-state model whose QP subproblems
 //! Clarabel solves (paper Section III, DESIGN.md §8).
 
+pub mod clearance;
 pub mod ocp;
 pub mod planner;
 pub mod qp;

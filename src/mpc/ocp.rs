@@ -4,6 +4,7 @@
 //! ℓ_k = ½‖y_k − y_ref‖²_{W_y} + ½‖u_k − u_hover‖²_{W_u} + J_o(p_k), y = (north, east, down, ψ, α);
 //! ℓ_N tracks position, yaw and α only (no obstacle, no control).
 
+use super::clearance::{Clearance, ClearanceParams};
 use crate::config::{CostConfig, MpcConfig};
 use crate::cost::{ObstacleCost, ObstacleParams, TrackingWeights};
 use crate::model::{hover_input, ix, Discretizer, Input, State, VehicleParams, NU, NX};
@@ -90,11 +91,25 @@ pub struct Ocp {
     pub bounds: Bounds,
     pub weights: TrackingWeights,
     pub obstacle: ObstacleCost,
+    /// The footprint clearance rows (None: the soft obstacle cost alone).
+    pub clearance: Option<Clearance>,
     pub u_hover: Input,
 }
 
 impl Ocp {
-    pub fn new(prm: &VehicleParams, mpc: &MpcConfig, cost: &CostConfig, tilt_max_rad: f64) -> Self {
+    /// `margin_m`: the clearance every prop disc keeps beyond its radius.
+    pub fn new(prm: &VehicleParams, mpc: &MpcConfig, cost: &CostConfig, margin_m: f64) -> Self {
+        let clearance = mpc.clearance_constraints.then(|| {
+            let params = ClearanceParams {
+                margin_m,
+                per_disc: mpc.clearance_segments_per_disc,
+                look_radius_m: mpc.clearance_look_radius_m,
+                penalty: mpc.clearance_penalty,
+                face_depth_m: mpc.clearance_face_depth_m,
+            };
+            Clearance::new(params, prm)
+        });
+        let tilt_max_rad = mpc.tilt_max_deg.to_radians();
         Self {
             n: mpc.horizon_steps,
             dt_s: mpc.dt_s,
@@ -102,6 +117,7 @@ impl Ocp {
             bounds: Bounds::new(prm, tilt_max_rad),
             weights: TrackingWeights::from(cost),
             obstacle: ObstacleCost::new(ObstacleParams::from(cost)),
+            clearance,
             u_hover: hover_input(prm),
         }
     }
@@ -186,6 +202,24 @@ impl Ocp {
             }
         }
         d
+    }
+
+    /// The clearance violation V = Σ_{k=1..N} (r_prop + margin − min h(x_k))⁺ against every
+    /// seen segment, m (0 without clearance constraints).
+    pub fn clearance_violation(&self, x: &[State]) -> f64 {
+        self.clearance
+            .as_ref()
+            .map_or(0.0, |c| x.iter().skip(1).map(|xk| c.violation(xk)).sum())
+    }
+
+    /// The largest single-stage violation of the margin, m (0 without constraints).
+    pub fn clearance_slack_m(&self, x: &[State]) -> f64 {
+        self.clearance.as_ref().map_or(0.0, |c| {
+            x.iter()
+                .skip(1)
+                .map(|xk| c.violation(xk))
+                .fold(0.0, f64::max)
+        })
     }
 
     /// Dynamics defects c_k = F(x_k, u_k) − x_{k+1} and the initial-state defect, as their

@@ -95,6 +95,10 @@ pub struct PlannerOutput {
     pub cost: CostSplit,
     pub stationarity: f64,
     pub feasibility: f64,
+    /// The largest violation of the clearance margin at any node of the new plan, m: > 0 when
+    /// a clearance slack stayed active (the measured state was already inside the margin, or
+    /// the solve stopped early); 0 without clearance constraints.
+    pub clearance_slack_m: f64,
     /// The references the plan tracked.
     pub references: Vec<StageRef>,
 }
@@ -125,7 +129,7 @@ impl Planner {
     pub fn new(cfg: &Config) -> Self {
         let prm = VehicleParams::from(&cfg.vehicle);
         let m = &cfg.mpc;
-        let ocp = Ocp::new(&prm, m, &cfg.cost, m.tilt_max_deg.to_radians());
+        let ocp = Ocp::new(&prm, m, &cfg.cost, cfg.safety.clearance_margin_m);
         let settings = SqpSettings {
             max_iterations: m.max_sqp_iterations,
             rti: m.rti,
@@ -133,8 +137,10 @@ impl Planner {
             feasibility_tol: m.feasibility_tol,
             acceptable_feasibility_tol: m.acceptable_feasibility_tol,
             levenberg: m.levenberg_marquardt,
+            qp_max_iterations: m.qp_max_iterations,
+            qp_tolerance: m.qp_tolerance,
         };
-        let sqp = Sqp::new(&ocp, settings, m.qp_max_iterations);
+        let sqp = Sqp::new(&ocp, settings);
         let n = m.horizon_steps;
         Self {
             refs: ReferenceBuilder::new(&cfg.reference, &prm, m.dt_s),
@@ -199,6 +205,9 @@ impl Planner {
         self.refs
             .build(&cycle, self.ocp.n + 1, &mut self.stage_refs);
         self.ocp.obstacle.set_segments(input.segments);
+        if let Some(c) = self.ocp.clearance.as_mut() {
+            c.set_segments(input.segments, [input.state[ix::PN], input.state[ix::PE]]);
+        }
         let t_ref = input.clock.now_s();
         let deadline = t_start + self.budget_s;
         let deadline = Deadline {
@@ -262,6 +271,7 @@ impl Planner {
             },
             stationarity: rep.stationarity,
             feasibility: rep.feasibility,
+            clearance_slack_m: rep.clearance_slack_m,
             references: self.stage_refs.clone(),
         })
     }

@@ -9,8 +9,9 @@
 //! bounds are linear, so every step length in [0, 1] keeps them. With RTI one QP is solved
 //! and its full step taken.
 
+use super::clearance::Row;
 use super::ocp::{CostSplit, Ocp};
-use super::qp::{u_off, x_off, Qp, QpError};
+use super::qp::{u_off, x_off, Qp, QpError, QpShape};
 use super::Clock;
 use crate::model::{Input, Linearization, State, NU, NX};
 use crate::reference::StageRef;
@@ -36,6 +37,9 @@ pub struct SqpSettings {
     /// the iteration cap stops the loop.
     pub acceptable_feasibility_tol: f64,
     pub levenberg: f64,
+    /// Clarabel's iteration cap and tolerance per QP.
+    pub qp_max_iterations: u32,
+    pub qp_tolerance: f64,
 }
 
 /// How the SQP loop ended.
@@ -65,6 +69,9 @@ pub struct SqpReport {
     pub qp_iterations: u32,
     pub stationarity: f64,
     pub feasibility: f64,
+    /// The largest violation of the clearance margin at any node of the returned iterate, m:
+    /// > 0 when a slack stayed active (0 without clearance constraints).
+    pub clearance_slack_m: f64,
     /// The returned iterate is dynamically consistent enough to fly.
     pub acceptable: bool,
     pub cost: CostSplit,
@@ -81,20 +88,35 @@ pub struct Sqp {
     rho: f64,
     /// The current Levenberg–Marquardt damping (adapted within a solve).
     lm: f64,
+    /// One stage's clearance rows (scratch).
+    rows: Vec<Option<Row>>,
 }
 
 impl Sqp {
-    pub fn new(ocp: &Ocp, settings: SqpSettings, qp_max_iter: u32) -> Self {
+    pub fn new(ocp: &Ocp, settings: SqpSettings) -> Self {
         let n = ocp.n;
         let zero = ocp.disc.linearize(&[0.0; NX], &[0.0; NU]);
+        let per_stage = ocp.clearance.as_ref().map_or(0, |c| c.rows_per_stage());
+        let shape = QpShape {
+            n,
+            clearance_rows: per_stage,
+        };
+        let pattern = ocp.disc.jacobian_pattern();
         Self {
             settings,
-            qp: Qp::new(n, &ocp.bounds, qp_max_iter),
+            qp: Qp::new(
+                shape,
+                &ocp.bounds,
+                &pattern,
+                settings.qp_max_iterations,
+                settings.qp_tolerance,
+            ),
             lin: vec![zero; n],
             trial_x: vec![[0.0; NX]; n + 1],
             trial_u: vec![[0.0; NU]; n],
             rho: 0.0,
             lm: settings.levenberg,
+            rows: vec![None; per_stage],
         }
     }
 
@@ -116,6 +138,18 @@ impl Sqp {
         let d = ocp.stage_derivs(ocp.n, &x[ocp.n], None, &refs[ocp.n]);
         self.qp.set_stage(ocp.n, &d, lm);
         self.qp.set_initial_and_bounds(x0, x, u);
+        if let Some(c) = ocp.clearance.as_mut() {
+            let penalty = c.params().penalty;
+            for k in 1..=ocp.n {
+                c.stage_rows(&x[k], &mut self.rows);
+                self.qp.set_clearance(k, &self.rows, penalty, lm);
+            }
+        }
+    }
+
+    /// ρ_s, the clearance slack's ℓ1 penalty (0 without clearance constraints).
+    fn clearance_penalty(ocp: &Ocp) -> f64 {
+        ocp.clearance.as_ref().map_or(0.0, |c| c.params().penalty)
     }
 
     fn merit(
@@ -128,7 +162,8 @@ impl Sqp {
     ) -> (f64, f64) {
         let f = ocp.cost(x, u, refs).total();
         let (l1, _) = ocp.defects(x0, x, u);
-        (f + self.rho * l1, l1)
+        let v = ocp.clearance_violation(x);
+        (f + self.rho * l1 + Self::clearance_penalty(ocp) * v, l1)
     }
 
     /// Runs the SQP from the iterate (x, u), which must lie inside the bounds, until the KKT
@@ -166,8 +201,12 @@ impl Sqp {
             let (_, feas) = ocp.defects(x0, x, u);
             if have_duals {
                 stationarity = self.qp.stationarity(&self.qp.duals);
+                // A clearance violation counts as converged only where the last QP could not
+                // remove it either (its slacks carry it): the measured state inside the margin.
+                let clear_gap = ocp.clearance_violation(x) - self.qp.slack_sum();
                 if stationarity <= self.settings.stationarity_tol
                     && feas <= self.settings.feasibility_tol
+                    && clear_gap <= self.settings.feasibility_tol
                 {
                     break SqpStatus::Converged;
                 }
@@ -206,6 +245,7 @@ impl Sqp {
             qp_iterations,
             stationarity,
             feasibility,
+            clearance_slack_m: ocp.clearance_slack_m(x),
             cost: ocp.cost(x, u, refs),
             times,
         }
@@ -247,7 +287,10 @@ impl Sqp {
             .zip(&self.qp.step)
             .map(|(g, d)| g * d)
             .sum();
-        let slope = grad_dot - self.rho * l1;
+        // q·Δz includes ρ_s Σσ (the QP's model of the violation after the step), so the
+        // model's change of ρ_s V is q·Δz's slack part minus ρ_s V now.
+        let v = ocp.clearance_violation(x);
+        let slope = grad_dot - self.rho * l1 - Self::clearance_penalty(ocp) * v;
         // Round-off allowance: a (near) zero step at a stationary point must be accepted.
         let slack = 1e-12 * (1.0 + phi0.abs());
         let mut alpha = 1.0;

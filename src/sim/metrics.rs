@@ -6,20 +6,84 @@ use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
 use serde::Serialize;
 
-/// Smallest distance between the footprint (four prop discs and the two arm bars at the
-/// current α and yaw) and any obstacle at the vehicle's altitude, m; ≤ 0 means contact.
-pub fn footprint_clearance_m(world: &World, prm: &VehicleParams, x: &State) -> f64 {
+/// The part of the footprint nearest an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// Prop disc i (0-based, rotor order u1..u4).
+    Prop(usize),
+    /// Arm bar i (0: u1–u2, 1: u3–u4).
+    Arm(usize),
+}
+
+impl std::fmt::Display for Part {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Prop(i) => write!(f, "prop {}", i + 1),
+            Self::Arm(i) => write!(f, "arm {}", i + 1),
+        }
+    }
+}
+
+/// The footprint's clearance against a world, with what sets it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Smallest distance, m; ≤ 0 means contact; infinite with no obstacle at that altitude.
+    pub min_m: f64,
+    /// Index of the nearest obstacle in the scenario's list, and the footprint part nearest it.
+    pub nearest: Option<(usize, Part)>,
+}
+
+/// The footprint's clearance (four prop discs and the two arm bars at the current α and
+/// yaw) against every obstacle at the vehicle's altitude.
+pub fn footprint_clearance(world: &World, prm: &VehicleParams, x: &State) -> Clearance {
     let alt = -x[ix::PD];
     let fp = Footprint::at(prm, [x[ix::PN], x[ix::PE]], x[ix::YAW], x[ix::ALPHA]);
-    let discs = fp
-        .rotors_m
-        .iter()
-        .map(|r| world.distance_to_obstacles(*r, alt) - fp.prop_radius_m);
-    let arms = fp
-        .arms_m
-        .iter()
-        .map(|a| world.segment_distance(a[0], a[1], alt));
-    discs.chain(arms).fold(f64::INFINITY, f64::min)
+    let mut best = Clearance {
+        min_m: f64::INFINITY,
+        nearest: None,
+    };
+    let mut consider = |d: f64, i: usize, part: Part| {
+        if d < best.min_m {
+            best = Clearance {
+                min_m: d,
+                nearest: Some((i, part)),
+            };
+        }
+    };
+    for (i, o) in world.obstacles.iter().enumerate() {
+        if !o.spans_altitude(alt) {
+            continue;
+        }
+        for (j, r) in fp.rotors_m.iter().enumerate() {
+            consider(o.signed_distance_m(*r) - fp.prop_radius_m, i, Part::Prop(j));
+        }
+        for (j, a) in fp.arms_m.iter().enumerate() {
+            consider(o.segment_distance_m(a[0], a[1]), i, Part::Arm(j));
+        }
+    }
+    best
+}
+
+/// Smallest distance between the footprint and any obstacle at the vehicle's altitude, m;
+/// ≤ 0 means contact (see [`footprint_clearance`]).
+pub fn footprint_clearance_m(world: &World, prm: &VehicleParams, x: &State) -> f64 {
+    footprint_clearance(world, prm, x).min_m
+}
+
+/// The first time the flown footprint touched an obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Contact {
+    /// Simulated time of the first plant step in contact, s.
+    pub t_s: f64,
+    /// The vehicle's (north, east) position then, m.
+    pub p_ne_m: [f64; 2],
+    /// Index of the obstacle in the scenario's `[[obstacles]]` list (0-based).
+    pub obstacle: usize,
+    /// The footprint part that touched ("prop 1" … "prop 4", "arm 1", "arm 2").
+    pub part: String,
+    /// The deepest penetration of this first contact, until the footprint was clear again, m
+    /// (≥ 0).
+    pub depth_m: f64,
 }
 
 /// Horizontal distance from `p` to the polyline through `wps` ([north, east, …]), m.
@@ -57,6 +121,11 @@ pub struct Metrics {
     pub success: bool,
     pub time_to_goal_s: Option<f64>,
     pub min_clearance_m: f64,
+    /// The first contact of the flown footprint; None when it never touched.
+    pub first_contact: Option<Contact>,
+    /// The smallest footprint clearance, against the true world, of any plan the planner
+    /// handed out (nodes 1 … N); None with no plan or no obstacle in reach.
+    pub min_planned_clearance_m: Option<f64>,
     pub mean_deviation_m: f64,
     pub max_deviation_m: f64,
     pub max_joint_angle_rad: f64,

@@ -6,7 +6,10 @@
 
 use super::follower::Follower;
 use super::lidar::LidarSim;
-use super::metrics::{self, check_expect, footprint_clearance_m, Metrics, PlannerStats};
+use super::metrics::{
+    self, check_expect, footprint_clearance, footprint_clearance_m, Clearance, Contact, Metrics,
+    PlannerStats,
+};
 use super::plant::Plant;
 use super::rng::Rng;
 use super::world::World;
@@ -70,7 +73,9 @@ impl Gust {
 }
 
 /// Planner, deviation and plant-step statistics of a run (shared with the SITL loop).
-pub(crate) struct Stats {
+pub(crate) struct Stats<'w> {
+    world: &'w World,
+    prm: VehicleParams,
     solve_ms: Vec<f64>,
     iterations: usize,
     failures: usize,
@@ -79,13 +84,18 @@ pub(crate) struct Stats {
     dev_max: f64,
     dev_n: usize,
     min_clear: f64,
+    min_planned: Option<f64>,
+    contact: Option<Contact>,
+    in_contact: bool,
     max_alpha: f64,
     reached: Option<f64>,
 }
 
-impl Stats {
-    pub(crate) fn new() -> Self {
+impl<'w> Stats<'w> {
+    pub(crate) fn new(world: &'w World, prm: &VehicleParams) -> Self {
         Self {
+            world,
+            prm: prm.clone(),
             solve_ms: Vec::new(),
             iterations: 0,
             failures: 0,
@@ -94,28 +104,87 @@ impl Stats {
             dev_max: 0.0,
             dev_n: 0,
             min_clear: f64::INFINITY,
+            min_planned: None,
+            contact: None,
+            in_contact: false,
             max_alpha: 0.0,
             reached: None,
         }
     }
 
-    /// One plant step of the vehicle at `x`: footprint clearance and joint angle; true (and
-    /// the time kept) once it is within the goal's tolerance.
-    pub(crate) fn plant_step(
-        &mut self,
-        world: &World,
-        prm: &VehicleParams,
-        x: &State,
-        t_s: f64,
-    ) -> bool {
-        self.min_clear = self.min_clear.min(footprint_clearance_m(world, prm, x));
+    /// One plant step of the vehicle at `x`: footprint clearance, first contact and joint
+    /// angle; true (and the time kept) once it is within the goal's tolerance.
+    pub(crate) fn plant_step(&mut self, x: &State, t_s: f64) -> bool {
+        let c = footprint_clearance(self.world, &self.prm, x);
+        self.min_clear = self.min_clear.min(c.min_m);
+        self.track_contact(&c, x, t_s);
         self.max_alpha = self.max_alpha.max(x[ix::ALPHA]);
-        let goal = world.goal.position_m;
-        let at_goal = (x[0] - goal[0]).hypot(x[1] - goal[1]) < world.goal.tolerance_m;
+        let goal = self.world.goal.position_m;
+        let at_goal = (x[0] - goal[0]).hypot(x[1] - goal[1]) < self.world.goal.tolerance_m;
         if at_goal {
             self.reached = Some(t_s);
         }
         at_goal
+    }
+
+    /// Keeps the first contact, and its deepest penetration until the footprint is clear.
+    fn track_contact(&mut self, c: &Clearance, x: &State, t_s: f64) {
+        let touching = c.min_m <= 0.0;
+        match (&mut self.contact, c.nearest) {
+            (None, Some((obstacle, part))) if touching => {
+                self.contact = Some(Contact {
+                    t_s,
+                    p_ne_m: [x[ix::PN], x[ix::PE]],
+                    obstacle,
+                    part: part.to_string(),
+                    depth_m: -c.min_m,
+                });
+                self.in_contact = true;
+            }
+            (Some(first), _) if touching && self.in_contact => {
+                first.depth_m = first.depth_m.max(-c.min_m);
+            }
+            _ => self.in_contact &= touching,
+        }
+    }
+
+    /// One planner cycle's output, with the vehicle at `p` (north, east) and the reference
+    /// `wps`: solve statistics, deviation, and the clearance of the plan handed out.
+    pub(crate) fn record_cycle(
+        &mut self,
+        out: &Result<PlannerOutput, crate::mpc::PlannerError>,
+        p: [f64; 2],
+        wps: &[[f64; 3]],
+    ) {
+        match out {
+            Ok(o) => {
+                self.solve_ms.push(o.timings.total_ms);
+                self.iterations += o.iterations;
+                if !o.status.is_success() {
+                    self.failures += 1;
+                }
+                if o.timings.total_ms > 1000.0 / PLANNER_RATE_HZ {
+                    self.misses += 1;
+                }
+                self.plan_clearance(&o.plan.x);
+            }
+            Err(_) => self.failures += 1,
+        }
+        let d = metrics::distance_to_polyline_m(p, wps);
+        self.dev_sum += d;
+        self.dev_max = self.dev_max.max(d);
+        self.dev_n += 1;
+    }
+
+    /// The footprint clearance of nodes 1 … N of a plan against the true world (node 0 is
+    /// the measured state, which the plant account already covers).
+    fn plan_clearance(&mut self, x: &[State]) {
+        for xk in x.iter().skip(1) {
+            let c = footprint_clearance_m(self.world, &self.prm, xk);
+            if c.is_finite() {
+                self.min_planned = Some(self.min_planned.map_or(c, |m| m.min(c)));
+            }
+        }
     }
 }
 
@@ -155,7 +224,7 @@ pub fn run(
     let wps = &world.reference.waypoints_m;
     let lead = cfg.link.setpoint_lead_s;
     let steps = (world.duration_s / dt).ceil() as usize;
-    let mut st = Stats::new();
+    let mut st = Stats::new(world, &prm);
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -169,7 +238,7 @@ pub fn run(
     for step in 0..=steps {
         let t = step as f64 * dt;
         let x = plant.x;
-        if st.plant_step(world, &prm, &x, t) {
+        if st.plant_step(&x, t) {
             break;
         }
         if step % plan_every == 0 {
@@ -181,7 +250,7 @@ pub fn run(
             );
             // The daemon's own perception and planning stage.
             let mut c = stage.cycle(x, &scan, t, clock);
-            record_cycle(&mut st, &c.output, [x[0], x[1]], wps);
+            st.record_cycle(&c.output, [x[0], x[1]], wps);
             if let Ok(o) = &c.output {
                 plan = Some(o.plan.clone());
             }
@@ -217,31 +286,6 @@ pub fn run(
     SimResult { metrics, trace }
 }
 
-pub(crate) fn record_cycle(
-    st: &mut Stats,
-    out: &Result<PlannerOutput, crate::mpc::PlannerError>,
-    p: [f64; 2],
-    wps: &[[f64; 3]],
-) {
-    match out {
-        Ok(o) => {
-            st.solve_ms.push(o.timings.total_ms);
-            st.iterations += o.iterations;
-            if !o.status.is_success() {
-                st.failures += 1;
-            }
-            if o.timings.total_ms > 1000.0 / PLANNER_RATE_HZ {
-                st.misses += 1;
-            }
-        }
-        Err(_) => st.failures += 1,
-    }
-    let d = metrics::distance_to_polyline_m(p, wps);
-    st.dev_sum += d;
-    st.dev_max = st.dev_max.max(d);
-    st.dev_n += 1;
-}
-
 pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
     let (reached, min_clear, max_alpha) = (st.reached, st.min_clear, st.max_alpha);
     let collided = min_clear <= 0.0;
@@ -255,6 +299,8 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
         success: reached.is_some() && !collided,
         time_to_goal_s: reached,
         min_clearance_m: min_clear,
+        first_contact: st.contact.clone(),
+        min_planned_clearance_m: st.min_planned,
         mean_deviation_m: if st.dev_n > 0 {
             st.dev_sum / st.dev_n as f64
         } else {

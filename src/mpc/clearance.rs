@@ -1,0 +1,412 @@
+//! Footprint clearance constraints: every prop disc of the planned footprint keeps
+//! `prop radius + margin` from the obstacle segments the LiDAR has seen.
+//!
+//! The paper's obstacle cost J_o (Eq. obstacle cost) is a penalty only: the tracking terms can
+//! pull a plan through a pillar. These rows make collision-freedom of the plan a constraint.
+//! For stage k = 1 … N and prop disc i with centre c_i(x_k) = p + R(ψ)·b_i(α) (b_i the rotor
+//! position in the body frame, [`crate::model::footprint::rotor_positions_body_m`]), and each of
+//! the nearest segments j of that disc,
+//!
+//!   h_ij(x_k) = sd(c_i(x_k), segment j) ≥ r_prop + margin,
+//!
+//! where sd is the signed distance from the disc centre to a slab of depth D behind the segment
+//! (on the side away from the vehicle: the LiDAR saw the face, and some solid lies behind it),
+//! negative inside the slab. The QP takes the rows linearized at the current iterate, with exact gradients in
+//! (north, east, ψ, α):
+//!
+//!   h_ij + ∇h_ij · Δx_k + s_k ≥ r_prop + margin,   s_k ≥ 0,
+//!
+//! with one slack s_k per stage whose ℓ1 penalty ρ_s·s_k keeps every QP feasible (the measured
+//! state may already be inside the margin). The merit and the termination test count the true
+//! violation V = Σ_k max_ij (r_prop + margin − h_ij(x_k))⁺ over *all* seen segments, not only
+//! the rows the QP carried.
+
+use crate::geom::{dot, sub};
+use crate::model::footprint::rotor_positions_body_m;
+use crate::model::{ix, State, VehicleParams};
+use crate::perception::Segment;
+
+/// The tunables of the clearance rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClearanceParams {
+    /// Extra distance each prop disc keeps from a segment, m.
+    pub margin_m: f64,
+    /// Rows per prop disc and stage: its nearest segments.
+    pub per_disc: usize,
+    /// Segments farther than this from a disc centre get no row, m.
+    pub look_radius_m: f64,
+    /// ℓ1 penalty per metre of slack.
+    pub penalty: f64,
+    /// Depth of the solid assumed behind a seen face, m.
+    pub face_depth_m: f64,
+}
+
+/// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Row {
+    pub value: f64,
+    pub grad: [f64; 4],
+}
+
+/// A seen segment as the front of a slab: the face, its unit direction and length, the unit
+/// normal towards the side the vehicle saw it from, and the slab's depth behind it.
+#[derive(Debug, Clone, Copy)]
+struct Face {
+    a: [f64; 2],
+    dir: [f64; 2],
+    len_m: f64,
+    n: [f64; 2],
+    depth_m: f64,
+}
+
+impl Face {
+    /// Signed distance from `c` to the slab and its gradient with respect to `c`.
+    ///
+    /// In the face's frame (u along it from `a`, w along the normal, positive in front) the
+    /// slab is [0, L] × [−D, 0]. Its exact signed distance is continuous everywhere: in front
+    /// of the face it is the distance to the face (w over the face, the distance to an end
+    /// beyond it); beside the slab the distance to its side; inside, minus the distance to the
+    /// nearest side. A bare signed distance to the face ("negative behind its line") would jump
+    /// from +d to −d where a point beside an obstacle crosses the face's end normal, and the
+    /// line search would stall on that jump.
+    fn signed_distance(&self, c: [f64; 2]) -> (f64, [f64; 2]) {
+        let ac = sub(c, self.a);
+        let (u, w) = (dot(ac, self.dir), dot(ac, self.n));
+        let (hl, hd) = (0.5 * self.len_m, 0.5 * self.depth_m);
+        // Offsets from the slab's centre, and how far outside each pair of sides.
+        let (cu, cw) = (u - hl, w + hd);
+        let (qu, qw) = (cu.abs() - hl, cw.abs() - hd);
+        let (su, sw) = (cu.signum(), cw.signum());
+        let to_world = |gu: f64, gw: f64| {
+            [
+                gu * self.dir[0] + gw * self.n[0],
+                gu * self.dir[1] + gw * self.n[1],
+            ]
+        };
+        if qu > 0.0 || qw > 0.0 {
+            let (ou, ow) = (qu.max(0.0), qw.max(0.0));
+            let d = ou.hypot(ow);
+            (d, to_world(su * ou / d, sw * ow / d))
+        } else if qu > qw {
+            (qu, to_world(su, 0.0))
+        } else {
+            (qw, to_world(0.0, sw))
+        }
+    }
+}
+
+/// The clearance rows of one cycle's segments; buffers reused across cycles.
+#[derive(Debug, Clone)]
+pub struct Clearance {
+    params: ClearanceParams,
+    prm: VehicleParams,
+    faces: Vec<Face>,
+    /// Scratch: (value, index) per face for the nearest-first pick.
+    scratch: Vec<(f64, usize)>,
+}
+
+/// Rotor centres in the world and their derivatives by ψ and α, for one state.
+struct Discs {
+    c: [[f64; 2]; 4],
+    dpsi: [[f64; 2]; 4],
+    dalpha: [[f64; 2]; 4],
+}
+
+/// Signs of the body components (x, y) of rotors u1..u4: (+l c, +l s), (−l c, −l s),
+/// (+l c, −l s), (−l c, +l s).
+const ROTOR_SIGNS: [(f64, f64); 4] = [(1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0)];
+
+fn discs(prm: &VehicleParams, x: &State) -> Discs {
+    let (sy, cy) = x[ix::YAW].sin_cos();
+    let alpha = x[ix::ALPHA];
+    let b = rotor_positions_body_m(prm, alpha);
+    // b_i = (±l c, ±l s) with s = sin(π/4 − α/2), c = cos(π/4 − α/2): ∂c/∂α = s/2 and
+    // ∂s/∂α = −c/2, so ∂b_i/∂α = (±l s/2, ∓l c/2) with the signs of b_i's own components.
+    let (s, c) = VehicleParams::arm_sc(alpha);
+    let l = prm.arm_length_m;
+    let rot = |v: [f64; 2]| [cy * v[0] - sy * v[1], sy * v[0] + cy * v[1]];
+    let drot = |v: [f64; 2]| [-sy * v[0] - cy * v[1], cy * v[0] - sy * v[1]];
+    let mut out = Discs {
+        c: [[0.0; 2]; 4],
+        dpsi: [[0.0; 2]; 4],
+        dalpha: [[0.0; 2]; 4],
+    };
+    for (i, (bi, (sx, sb))) in b.iter().zip(ROTOR_SIGNS).enumerate() {
+        let db = [sx * l * s * 0.5, -sb * l * c * 0.5];
+        let w = rot(*bi);
+        out.c[i] = [x[ix::PN] + w[0], x[ix::PE] + w[1]];
+        out.dpsi[i] = drot(*bi);
+        out.dalpha[i] = rot(db);
+    }
+    out
+}
+
+impl Clearance {
+    pub fn new(params: ClearanceParams, prm: &VehicleParams) -> Self {
+        Self {
+            params,
+            prm: prm.clone(),
+            faces: Vec::with_capacity(64),
+            scratch: Vec::with_capacity(64),
+        }
+    }
+
+    pub fn params(&self) -> &ClearanceParams {
+        &self.params
+    }
+
+    /// The distance every disc centre must keep, m: r_prop + margin.
+    pub fn required_m(&self) -> f64 {
+        self.prm.prop_radius_m + self.params.margin_m
+    }
+
+    /// Replaces the segments (world frame). `vehicle_ne_m` is where the vehicle was when they
+    /// were seen: its side of each segment is the free side, the slab lies behind. Non-finite
+    /// segments are skipped; a point (or a segment the vehicle was in line with) gets a
+    /// normal pointing at the vehicle.
+    pub fn set_segments(&mut self, segments: &[Segment], vehicle_ne_m: [f64; 2]) {
+        self.faces.clear();
+        for s in segments {
+            if !s.start_m.iter().chain(&s.end_m).all(|v| v.is_finite()) {
+                continue;
+            }
+            let d = sub(s.end_m, s.start_m);
+            let len = d[0].hypot(d[1]);
+            let to_vehicle = sub(vehicle_ne_m, s.start_m);
+            let (dir, n) = if len > 1e-9 {
+                let dir = [d[0] / len, d[1] / len];
+                let left = [-dir[1], dir[0]];
+                let side = dot(left, to_vehicle);
+                let n = if side < 0.0 { [-left[0], -left[1]] } else { left };
+                (dir, n)
+            } else {
+                let r = to_vehicle[0].hypot(to_vehicle[1]).max(1e-9);
+                let n = [to_vehicle[0] / r, to_vehicle[1] / r];
+                ([-n[1], n[0]], n)
+            };
+            self.faces.push(Face {
+                a: s.start_m,
+                dir,
+                len_m: len,
+                n,
+                depth_m: self.params.face_depth_m,
+            });
+        }
+    }
+
+    /// How many rows a stage carries.
+    pub fn rows_per_stage(&self) -> usize {
+        4 * self.params.per_disc
+    }
+
+    /// Fills `rows` (length [`Self::rows_per_stage`]) for the state `x`: per disc its nearest
+    /// segments within the look radius; unused rows are `None`.
+    pub fn stage_rows(&mut self, x: &State, rows: &mut [Option<Row>]) {
+        rows.fill(None);
+        let g = discs(&self.prm, x);
+        let need = self.required_m();
+        let per = self.params.per_disc;
+        for i in 0..4 {
+            self.scratch.clear();
+            for (j, f) in self.faces.iter().enumerate() {
+                let (h, _) = f.signed_distance(g.c[i]);
+                if h <= self.params.look_radius_m {
+                    self.scratch.push((h, j));
+                }
+            }
+            let take = per.min(self.scratch.len());
+            if take == 0 {
+                continue;
+            }
+            self.scratch
+                .select_nth_unstable_by(take - 1, |a, b| a.0.total_cmp(&b.0));
+            for (r, &(_, j)) in self.scratch[..take].iter().enumerate() {
+                let (h, n) = self.faces[j].signed_distance(g.c[i]);
+                rows[i * per + r] = Some(Row {
+                    value: h - need,
+                    grad: [
+                        n[0],
+                        n[1],
+                        dot(n, g.dpsi[i]),
+                        dot(n, g.dalpha[i]),
+                    ],
+                });
+            }
+        }
+    }
+
+    /// The violation of state `x` against every segment: max over discs and segments of
+    /// (r_prop + margin − h)⁺, m.
+    pub fn violation(&self, x: &State) -> f64 {
+        let smallest = self.min_distance(x);
+        (self.required_m() - smallest).max(0.0)
+    }
+
+    /// The smallest signed distance of a disc centre to any segment, m (∞ with none).
+    pub fn min_distance(&self, x: &State) -> f64 {
+        let g = discs(&self.prm, x);
+        let mut m = f64::INFINITY;
+        for c in g.c {
+            for f in &self.faces {
+                m = m.min(f.signed_distance(c).0);
+            }
+        }
+        m
+    }
+
+    /// The smallest prop-disc clearance of states x_1 … x_N against the segments, m:
+    /// distance from a disc edge (not its centre); ∞ with no segment.
+    pub fn plan_clearance_m(&self, x: &[State]) -> f64 {
+        let m = x
+            .iter()
+            .skip(1)
+            .map(|xk| self.min_distance(xk))
+            .fold(f64::INFINITY, f64::min);
+        m - self.prm.prop_radius_m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::hover_state;
+
+    fn params() -> ClearanceParams {
+        ClearanceParams {
+            margin_m: 0.03,
+            per_disc: 2,
+            look_radius_m: 3.0,
+            penalty: 100.0,
+            face_depth_m: 0.2,
+        }
+    }
+
+    fn wall(e_m: f64) -> Segment {
+        Segment {
+            start_m: [-2.0, e_m],
+            end_m: [2.0, e_m],
+            cluster: 0,
+        }
+    }
+
+    #[test]
+    fn wall_beside_an_unfolded_vehicle() {
+        // GIVEN a wall 0.3 m east of a vehicle at the origin, nose north, α = 0: the right
+        // rotors sit at east l·sin(π/4) = 0.1612 m, so their centres are 0.1388 m from the wall
+        // and the row value is 0.1388 − 0.08 − 0.03 = 0.0288 m
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(params(), &prm);
+        c.set_segments(&[wall(0.3)], [0.0, 0.0]);
+        let x = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut rows = vec![None; c.rows_per_stage()];
+        c.stage_rows(&x, &mut rows);
+        let expect = 0.3 - 0.228 * std::f64::consts::FRAC_1_SQRT_2 - 0.11;
+        let best = rows
+            .iter()
+            .flatten()
+            .map(|r| r.value)
+            .fold(f64::INFINITY, f64::min);
+        assert!((best - expect).abs() < 1e-9, "{best} vs {expect}");
+        // Its gradient points west (away from the wall) in east: moving east lowers h.
+        let r = rows.iter().flatten().find(|r| r.value == best).unwrap();
+        assert!((r.grad[1] + 1.0).abs() < 1e-12 && r.grad[0].abs() < 1e-12);
+        // Folding moves the rotor towards body x: it raises h.
+        assert!(r.grad[3] > 0.0);
+        assert_eq!(c.violation(&x), 0.0);
+    }
+
+    #[test]
+    fn behind_a_face_is_negative_and_beside_it_positive() {
+        // GIVEN the vehicle saw the wall (east 0.3, north −2 … 2) from the west
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(params(), &prm);
+        c.set_segments(&[wall(0.3)], [0.0, 0.0]);
+        let mut x = hover_state([0.0, 0.35, -1.0], 0.0);
+        x[ix::ALPHA] = std::f64::consts::FRAC_PI_2; // folded: rotors on body x, at east 0.35
+        // THEN the disc centres are 0.05 m inside the 0.2 m slab behind the face: h = −0.05
+        assert!((c.min_distance(&x) + 0.05).abs() < 1e-9);
+        assert!((c.violation(&x) - 0.16).abs() < 1e-9);
+        // AND beyond the wall's end (north 2.3 + 0.228 rotor offset), still behind its line,
+        // the distance is to the slab's side: 0.3 − 0.228 … continuous across the end normal
+        x[ix::PN] = 2.3 + 0.228;
+        let beside = c.min_distance(&x);
+        assert!((beside - 0.3).abs() < 1e-9, "{beside}");
+        x[ix::PN] = 2.0 + 0.228 + 1e-7;
+        assert!(c.min_distance(&x).abs() < 1e-6);
+    }
+
+    /// Finite-difference check of every row's gradient in (north, east, ψ, α).
+    fn check_rows_against_fd(c: &mut Clearance, x: &State) -> usize {
+        let mut rows = vec![None; c.rows_per_stage()];
+        c.stage_rows(x, &mut rows);
+        let states = [ix::PN, ix::PE, ix::YAW, ix::ALPHA];
+        // The same face as row r, evaluated at x shifted along state si by ±h.
+        let fd = |r: usize, si: usize, h: f64| {
+            let value = |dx: f64| {
+                let mut y = *x;
+                y[si] += dx;
+                let mut out = vec![None; c.rows_per_stage()];
+                c.clone().stage_rows(&y, &mut out);
+                out[r].map(|w: Row| w.value)
+            };
+            Some((value(h)? - value(-h)?) / (2.0 * h))
+        };
+        let mut checked = 0;
+        for (r, row) in rows.iter().enumerate() {
+            let Some(row) = row else { continue };
+            for (g, &si) in states.iter().enumerate() {
+                // Two step sizes that disagree mean a kink (or a switch of the nearest-first
+                // pick) within reach: skip that direction.
+                let (Some(a), Some(b)) = (fd(r, si, 1e-6), fd(r, si, 1e-7)) else {
+                    continue;
+                };
+                if (a - b).abs() > 1e-5 {
+                    continue;
+                }
+                assert!(
+                    (a - row.grad[g]).abs() < 1e-5 * (1.0 + a.abs()),
+                    "row {r} d/dx{si}: exact {} fd {a}",
+                    row.grad[g]
+                );
+                checked += 1;
+            }
+        }
+        checked
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+        #[test]
+        fn row_gradients_match_finite_differences(
+            pn in -1.0f64..1.0, pe in -1.0f64..1.0, yaw in -3.2f64..3.2, alpha in 0.01f64..1.56,
+            seg in proptest::array::uniform4(-1.2f64..1.2),
+            seg2 in proptest::array::uniform4(-1.2f64..1.2),
+        ) {
+            let prm = VehicleParams::default();
+            let mut c = Clearance::new(params(), &prm);
+            let segs = [
+                Segment { start_m: [seg[0], seg[1]], end_m: [seg[2], seg[3]], cluster: 0 },
+                Segment { start_m: [seg2[0], seg2[1]], end_m: [seg2[2], seg2[3]], cluster: 1 },
+            ];
+            c.set_segments(&segs, [0.0, 0.0]);
+            let mut x = hover_state([pn, pe, -1.0], yaw);
+            x[ix::ALPHA] = alpha;
+            // Two segments within 2.4 m: at least one row exists and is checked in some
+            // direction (the chance that all four directions of all rows sit on kinks is nil).
+            proptest::prop_assert!(check_rows_against_fd(&mut c, &x) > 0);
+        }
+    }
+
+    #[test]
+    fn no_segments_no_rows() {
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(params(), &prm);
+        c.set_segments(&[], [0.0, 0.0]);
+        let x = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut rows = vec![Some(Row::default()); c.rows_per_stage()];
+        c.stage_rows(&x, &mut rows);
+        assert!(rows.iter().all(Option::is_none));
+        assert_eq!(c.violation(&x), 0.0);
+        assert_eq!(c.plan_clearance_m(&[x, x]), f64::INFINITY);
+    }
+}
