@@ -154,6 +154,9 @@ pub struct MpcConfig {
     /// Depth of the solid the clearance rows assume behind each seen face, m. Default 0.2;
     /// (0, 5].
     pub clearance_face_depth_m: f64,
+    /// When the vehicle rests with its plan far behind the reference, also solve from the
+    /// plan shifted sideways (one offset per cycle) and fly the better. Default true.
+    pub stall_escape: bool,
 }
 
 impl Default for MpcConfig {
@@ -177,6 +180,7 @@ impl Default for MpcConfig {
             clearance_look_radius_m: 1.0,
             clearance_penalty: 1000.0,
             clearance_face_depth_m: 0.2,
+            stall_escape: true,
         }
     }
 }
@@ -266,6 +270,11 @@ pub struct CostConfig {
     /// longitudinal error, so the nearest obstacle's cost cannot hold the vehicle beside the
     /// goal (DESIGN.md §7). Default true.
     pub goal_full_position_weight: bool,
+    /// With `goal_full_position_weight`, the weight of both horizontal position errors at
+    /// those nodes (m⁻²). The obstacle cost still pulls with ~0.2 /m at 1.1 m from a pillar,
+    /// which against w_v = 0.53 held the vehicle 0.36 m from the goal, outside its tolerance
+    /// (measured on random forests). Default 2.0; ≥ weight_longitudinal.
+    pub weight_goal_position: f64,
 }
 
 impl Default for CostConfig {
@@ -282,6 +291,7 @@ impl Default for CostConfig {
             d0_m: 0.6,
             crf: true,
             goal_full_position_weight: true,
+            weight_goal_position: 2.0,
         }
     }
 }
@@ -294,6 +304,12 @@ impl CostConfig {
         c.non_negative("weight_altitude", self.weight_altitude);
         c.non_negative("weight_yaw", self.weight_yaw);
         c.non_negative("weight_joint", self.weight_joint);
+        c.rule(
+            self.weight_goal_position >= self.weight_longitudinal,
+            "weight_goal_position",
+            self.weight_goal_position,
+            "must be >= cost.weight_longitudinal",
+        );
         c.positive("weight_thrust", self.weight_thrust);
         c.positive("weight_joint_torque", self.weight_joint_torque);
         c.non_negative("obstacle_weight", self.obstacle_weight);
@@ -341,6 +357,12 @@ pub struct PerceptionConfig {
     pub merge_distance_m: f64,
     /// Keep at most this many segments, nearest first. Default 64; [1, 1024].
     pub max_segments: usize,
+    /// Close-range smoothing: each range becomes the median of the returns within an arc of
+    /// this length on the surface, m (0: off). Default 0.04; [0, 0.5].
+    pub smooth_arc_m: f64,
+    /// … counting only returns whose range is within this of its own (same surface), m.
+    /// Default 0.1; > 0.
+    pub smooth_jump_m: f64,
 }
 
 impl Default for PerceptionConfig {
@@ -357,6 +379,8 @@ impl Default for PerceptionConfig {
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
             max_segments: 64,
+            smooth_arc_m: 0.04,
+            smooth_jump_m: 0.1,
         }
     }
 }
@@ -384,6 +408,8 @@ impl PerceptionConfig {
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);
+        c.within("smooth_arc_m", self.smooth_arc_m, 0.0, 0.5);
+        c.positive("smooth_jump_m", self.smooth_jump_m);
         c.within_int("max_segments", self.max_segments as u64, 1, 1024);
     }
 }

@@ -18,6 +18,8 @@ pub struct TrackingWeights {
     pub joint_torque: f64,
     /// Lateral weighs like longitudinal where the reference sits on the final waypoint.
     pub goal_full_position_weight: bool,
+    /// Both horizontal weights there.
+    pub goal_position: f64,
 }
 
 impl From<&CostConfig> for TrackingWeights {
@@ -31,6 +33,7 @@ impl From<&CostConfig> for TrackingWeights {
             thrust: c.weight_thrust,
             joint_torque: c.weight_joint_torque,
             goal_full_position_weight: c.goal_full_position_weight,
+            goal_position: c.weight_goal_position,
         }
     }
 }
@@ -39,13 +42,13 @@ impl TrackingWeights {
     /// W^{px,py} in (north, east) for a reference path heading `path_dir_rad` (0 = north,
     /// clockwise): w_v along (cos ψ, sin ψ), w_h across it,
     /// [[w_v c² + w_h s², (w_v − w_h) s c], [(w_v − w_h) s c, w_v s² + w_h c²]].
-    /// At the goal (reference on the final waypoint) w_h = w_v when configured (DESIGN.md §7).
+    /// At the goal (reference on the final waypoint) both weigh `goal_position` when
+    /// configured.
     pub fn horizontal(&self, path_dir_rad: f64, at_goal: bool) -> [[f64; 2]; 2] {
-        let wv = self.longitudinal;
-        let wh = if at_goal && self.goal_full_position_weight {
-            wv
+        let (wv, wh) = if at_goal && self.goal_full_position_weight {
+            (self.goal_position, self.goal_position)
         } else {
-            self.lateral
+            (self.longitudinal, self.lateral)
         };
         let (s, c) = path_dir_rad.sin_cos();
         let off = (wv - wh) * s * c;

@@ -2,6 +2,7 @@
 //! Clarabel solves (paper Section III, DESIGN.md §8).
 
 pub mod clearance;
+pub mod escape;
 pub mod ocp;
 pub mod planner;
 pub mod qp;

@@ -6,9 +6,10 @@
 //! or unusable solve flies the previous plan shifted; after K consecutive failures a braking and
 //! hold plan. The output is always finite, and nothing here panics on any input.
 
+use super::escape::Escape;
 use super::ocp::{CostSplit, Ocp};
 use super::qp::QpData;
-use super::sqp::{Deadline, Sqp, SqpSettings, SqpStatus};
+use super::sqp::{Deadline, Sqp, SqpReport, SqpSettings, SqpStatus};
 use super::Clock;
 use crate::config::Config;
 use crate::model::{hover_input, ix, Input, State, VehicleParams, NU, NX};
@@ -123,6 +124,11 @@ pub struct Planner {
     path: Option<(Vec<[f64; 3]>, Path)>,
     failed_qp: Option<QpData>,
     prm: VehicleParams,
+    /// Lateral second starts when stalled ([`Escape`]); None: off.
+    escape: Option<Escape>,
+    /// The nominal solve, kept while a second start runs.
+    nominal_x: Vec<State>,
+    nominal_u: Vec<Input>,
 }
 
 impl Planner {
@@ -159,6 +165,9 @@ impl Planner {
             path: None,
             failed_qp: None,
             prm,
+            escape: m.stall_escape.then(Escape::default),
+            nominal_x: vec![[0.0; NX]; n + 1],
+            nominal_u: vec![[0.0; NU]; n],
             ocp,
             sqp,
         }
@@ -214,7 +223,7 @@ impl Planner {
             clock: input.clock,
             at_s: deadline,
         };
-        let rep = self.sqp.solve(
+        let mut rep = self.sqp.solve(
             &mut self.ocp,
             &input.state,
             &self.stage_refs,
@@ -222,6 +231,10 @@ impl Planner {
             &mut self.u,
             deadline,
         );
+        let stalled = Escape::stalled(path, &input.state, &self.x, &self.stage_refs);
+        if stalled && rep.acceptable && self.escape.is_some() {
+            rep = self.second_start(&input.state, deadline, rep);
+        }
         let finite = self
             .x
             .iter()
@@ -274,6 +287,40 @@ impl Planner {
             clearance_slack_m: rep.clearance_slack_m,
             references: self.stage_refs.clone(),
         })
+    }
+
+    /// Solves the cycle again from the nominal plan shifted sideways ([`Escape`]) and keeps
+    /// whichever has the lower objective (cost plus clearance penalty); the report counts
+    /// both solves' iterations and times.
+    fn second_start(&mut self, x0: &State, deadline: Deadline, nominal: SqpReport) -> SqpReport {
+        let Some(escape) = self.escape.as_mut() else {
+            return nominal;
+        };
+        self.nominal_x.copy_from_slice(&self.x);
+        self.nominal_u.copy_from_slice(&self.u);
+        escape.shift(&self.stage_refs, &mut self.x);
+        self.ocp.bounds.clamp(&mut self.x, &mut self.u);
+        let second = self
+            .sqp
+            .solve(&mut self.ocp, x0, &self.stage_refs, &mut self.x, &mut self.u, deadline);
+        let penalty = self.ocp.clearance.as_ref().map_or(0.0, |c| c.params().penalty);
+        let score = |r: &SqpReport| r.cost.total() + penalty * r.clearance_slack_m;
+        let better = second.acceptable
+            && !matches!(second.status, SqpStatus::QpFailed(_))
+            && score(&second) < score(&nominal) - 1e-9;
+        let (mut kept, other) = if better {
+            (second, nominal)
+        } else {
+            self.x.copy_from_slice(&self.nominal_x);
+            self.u.copy_from_slice(&self.nominal_u);
+            (nominal, second)
+        };
+        kept.iterations += other.iterations;
+        kept.qp_iterations += other.qp_iterations;
+        kept.times.linearize_s += other.times.linearize_s;
+        kept.times.qp_s += other.times.qp_s;
+        kept.times.line_search_s += other.times.line_search_s;
+        kept
     }
 
     fn update_path(&mut self, wps: &[[f64; 3]]) -> Result<(), PlannerError> {

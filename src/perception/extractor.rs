@@ -3,7 +3,8 @@
 
 use super::cluster::{Dbscan, Labels};
 use super::filter::{valid_points, RangeGate, ScanPoint};
-use super::frames::ScanPose;
+use super::frames::{BodyToWorld, ScanPose};
+use super::smooth::{smooth_ranges, SmoothParams};
 use super::segments::{SplitParams, Splitter};
 use super::types::{Scan, Segment};
 use crate::config::{LidarConfig, PerceptionConfig};
@@ -14,11 +15,15 @@ use crate::geom::point_segment_distance;
 pub struct SegmentExtractor {
     gate: RangeGate,
     mount_offset_m: [f64; 3],
+    smooth: SmoothParams,
     eps_m: f64,
     min_points: usize,
     split: SplitParams,
     max_segments: usize,
     points: Vec<ScanPoint>,
+    /// Scratch of the range smoother.
+    ranges: Vec<f64>,
+    window: Vec<f64>,
     xy: Vec<[f64; 2]>,
     labels: Labels,
     dbscan: Dbscan,
@@ -40,6 +45,10 @@ impl SegmentExtractor {
         Self {
             gate: RangeGate::new(p, lidar),
             mount_offset_m: lidar.mount_offset_m,
+            smooth: SmoothParams {
+                arc_m: p.smooth_arc_m,
+                jump_m: p.smooth_jump_m,
+            },
             eps_m: p.dbscan_eps_m,
             min_points: p.dbscan_min_points,
             split: SplitParams {
@@ -53,6 +62,8 @@ impl SegmentExtractor {
             },
             max_segments: p.max_segments,
             points: Vec::new(),
+            ranges: Vec::new(),
+            window: Vec::new(),
             xy: Vec::new(),
             labels: Vec::new(),
             dbscan: Dbscan::default(),
@@ -70,6 +81,14 @@ impl SegmentExtractor {
     /// and an empty or all-invalid scan gives no segments.
     pub fn extract(&mut self, scan: &Scan, pose: &ScanPose) -> &[Segment] {
         valid_points(scan, pose, self.mount_offset_m, self.gate, &mut self.points);
+        let tf = BodyToWorld::new(pose, self.mount_offset_m);
+        smooth_ranges(
+            &mut self.points,
+            &tf,
+            self.smooth,
+            &mut self.ranges,
+            &mut self.window,
+        );
         self.xy.clear();
         self.xy.extend(self.points.iter().map(|p| p.p_ne_m));
         let clusters = self

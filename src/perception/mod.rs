@@ -1,7 +1,7 @@
 //! LiDAR scan → obstacle line segments (Algorithm 1, DESIGN.md §5).
 //!
 //! [`SegmentExtractor::extract`] runs the pipeline: drop invalid returns ([`filter`]), place
-//! the returns in the world ([`frames`]), DBSCAN ([`cluster`]), break points, TLS fits and
+//! the returns in the world ([`frames`]), smooth close ranges ([`smooth`]), DBSCAN ([`cluster`]), break points, TLS fits and
 //! merging ([`segments`], [`fit`]), then keep the nearest segments. Pure: no I/O, no clock;
 //! only [`scan_csv`] reads files.
 
@@ -13,6 +13,7 @@ pub mod frames;
 pub mod moments;
 pub mod scan_csv;
 pub mod segments;
+pub mod smooth;
 mod types;
 
 pub use extractor::SegmentExtractor;
