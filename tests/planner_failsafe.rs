@@ -1,0 +1,418 @@
+//! The planner's failsafes through `Planner::step` alone (the public API): a failed solve
+//! flies the previous plan shifted by the elapsed stages, K consecutive failures fly a
+//! braking/hold plan that keeps the joint where it is, the next good solve recovers and
+//! resets the count, and the SQP stops on a fake clock's deadline.
+//!
+//! Failures are forced through inputs alone: a measured roll of 2.5 rad cannot be brought
+//! inside the 30° tilt bound in one 0.1 s stage (full differential thrust turns the vehicle
+//! by about 1 rad per stage from rest), so the QP on x_1's bounds is infeasible and Clarabel
+//! reports it.
+
+use morphoplan::config::Config;
+use morphoplan::model::{hover_input, hover_state, ix, Discretizer, State, VehicleParams};
+use morphoplan::mpc::{Clock, PlanStatus, Planner, PlannerInput, PlannerOutput};
+use std::cell::Cell;
+
+/// A clock that advances `tick_s` each time it is read (0: time stands still).
+struct FakeClock {
+    t: Cell<f64>,
+    tick_s: f64,
+    reads: Cell<usize>,
+}
+
+impl FakeClock {
+    fn new(tick_s: f64) -> Self {
+        Self {
+            t: Cell::new(0.0),
+            tick_s,
+            reads: Cell::new(0),
+        }
+    }
+}
+
+impl Clock for FakeClock {
+    fn now_s(&self) -> f64 {
+        let t = self.t.get();
+        self.t.set(t + self.tick_s);
+        self.reads.set(self.reads.get() + 1);
+        t
+    }
+}
+
+/// K = 4 and 0.8 m/s², not the defaults (3, 1.0), so a hard-coded constant shows.
+const K: usize = 4;
+const DECEL_MPS2: f64 = 0.8;
+const FOLDED_RAD: f64 = 1.2;
+const WAYPOINTS: [[f64; 3]; 2] = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
+
+fn config() -> Config {
+    let mut cfg = Config::default();
+    cfg.mpc.max_sqp_iterations = 50;
+    cfg.mpc.time_budget_ms = 10_000.0; // never binding on a clock that stands still
+    cfg.safety.fallback_after_failures = K;
+    cfg.safety.brake_decel_mps2 = DECEL_MPS2;
+    cfg
+}
+
+fn step(p: &mut Planner, x: State, t_s: f64) -> PlannerOutput {
+    let clock = FakeClock::new(0.0);
+    p.step(&PlannerInput {
+        state: x,
+        segments: &[],
+        reference: &WAYPOINTS,
+        time_s: t_s,
+        clock: &clock,
+    })
+    .expect("valid input")
+}
+
+/// A state no plan can recover within the tilt bound in one stage: rolled 2.5 rad, folded,
+/// moving at `v` m/s.
+fn unrecoverable(at: &State, v: [f64; 3]) -> State {
+    let mut x = *at;
+    x[ix::VN..=ix::VD].copy_from_slice(&v);
+    x[ix::ROLL] = 2.5;
+    x[ix::PITCH] = 0.0;
+    x[ix::P..=ix::R].fill(0.0);
+    x[ix::ALPHA] = FOLDED_RAD;
+    x[ix::ALPHA_DOT] = 0.0;
+    x
+}
+
+fn is_qp_failed(s: &PlanStatus) -> bool {
+    matches!(s, PlanStatus::QpFailed { .. })
+}
+
+fn is_fallback(s: &PlanStatus) -> bool {
+    matches!(s, PlanStatus::Fallback { .. })
+}
+
+/// Three good cycles in closed loop on the model (each flies the first stage of its plan);
+/// returns the last output and its time.
+fn good_cycles(p: &mut Planner) -> (PlannerOutput, f64) {
+    let mut x = hover_state([0.0, 0.0, -1.2], 0.0);
+    x[ix::VN] = 0.2;
+    let mut last = None;
+    for c in 0..3 {
+        let out = step(p, x, c as f64 * 0.1);
+        assert_eq!(out.status, PlanStatus::Converged, "good cycle {c}");
+        x = out.plan.x[1];
+        last = Some(out);
+    }
+    (last.expect("three cycles"), 0.2)
+}
+
+/// The previous plan shifted by `s` stages as the warm start lays it: stage k is
+/// the old stage k + s, the measured state at stage 0, and past the old horizon the last
+/// input held and the model integrated (the same integrator as the planner's), the states
+/// after stage 0 kept inside the bounds (tilt, joint angle and rate) as every SQP iterate is.
+fn shifted(
+    cfg: &Config,
+    prev: &PlannerOutput,
+    s: usize,
+    x0: &State,
+) -> (Vec<State>, Vec<[f64; 5]>) {
+    let n = prev.plan.u.len();
+    let disc = Discretizer::new(
+        VehicleParams::from(&cfg.vehicle),
+        cfg.mpc.dt_s,
+        cfg.mpc.rk4_substeps,
+    );
+    let last_u = prev.plan.u[n - 1];
+    let mut x: Vec<State> = (0..=n).map(|k| prev.plan.x[(k + s).min(n)]).collect();
+    for k in (n + 1 - s)..=n {
+        x[k] = disc.step(&x[k - 1], &last_u);
+    }
+    x[0] = *x0;
+    let v = &cfg.vehicle;
+    let tilt = cfg.mpc.tilt_max_deg.to_radians();
+    for xk in &mut x[1..] {
+        for i in [ix::ROLL, ix::PITCH] {
+            xk[i] = xk[i].clamp(-tilt, tilt);
+        }
+        xk[ix::ALPHA] = xk[ix::ALPHA].clamp(0.0, v.joint_max_rad);
+        let rate = v.servo_rate_max_radps;
+        xk[ix::ALPHA_DOT] = xk[ix::ALPHA_DOT].clamp(-rate, rate);
+    }
+    let u = (0..n).map(|k| prev.plan.u[(k + s).min(n - 1)]).collect();
+    (x, u)
+}
+
+fn assert_flies_shifted(
+    cfg: &Config,
+    out: &PlannerOutput,
+    prev: &PlannerOutput,
+    s: usize,
+    x0: &State,
+    t_s: f64,
+) {
+    let (x, u) = shifted(cfg, prev, s, x0);
+    assert_eq!(out.plan.x.len(), x.len());
+    for (k, (got, want)) in out.plan.x.iter().zip(&x).enumerate() {
+        let err = got
+            .iter()
+            .zip(want)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            err <= 1e-12,
+            "stage {k} is not the previous plan shifted by {s}: {got:?} vs {want:?}"
+        );
+    }
+    assert_eq!(out.plan.u, u, "inputs: the previous plan's shifted by {s}");
+    for (k, t) in out.plan.t_s.iter().enumerate() {
+        assert!(
+            (t - (t_s + k as f64 * cfg.mpc.dt_s)).abs() < 1e-12,
+            "t_s[{k}] = {t}"
+        );
+    }
+}
+
+/// The braking/hold plan from `x0`: speed falls at `DECEL_MPS2` along the measured velocity
+/// to zero, then holds; level, yaw and joint angle held, hover inputs.
+fn assert_brakes_and_holds(cfg: &Config, out: &PlannerOutput, x0: &State) {
+    let dt = cfg.mpc.dt_s;
+    let v0 = [x0[ix::VN], x0[ix::VE], x0[ix::VD]];
+    let speed0 = v0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let t_stop = speed0 / DECEL_MPS2;
+    assert!(
+        t_stop > 2.0 * dt && t_stop < 0.5 * out.plan.u.len() as f64 * dt,
+        "test set-up"
+    );
+    assert_eq!(out.plan.x[0], *x0, "stage 0 is the measured state");
+    let mut stopped = 0;
+    for (k, x) in out.plan.x.iter().enumerate().skip(1) {
+        let t = (k as f64 * dt).min(t_stop);
+        // Speed speed0 − a t; distance speed0 t − a t²/2, both along the measured velocity.
+        let speed = speed0 - DECEL_MPS2 * t;
+        let dist = speed0 * t - 0.5 * DECEL_MPS2 * t * t;
+        for i in 0..3 {
+            let dir = v0[i] / speed0;
+            let (v_want, p_want) = (dir * speed, x0[i] + dir * dist);
+            assert!(
+                (x[ix::VN + i] - v_want).abs() < 1e-9,
+                "stage {k}: velocity[{i}] {} m/s, braking at {DECEL_MPS2} m/s² gives {v_want}",
+                x[ix::VN + i]
+            );
+            assert!(
+                (x[i] - p_want).abs() < 1e-9,
+                "stage {k}: position[{i}] {} m, braking gives {p_want}",
+                x[i]
+            );
+        }
+        if k as f64 * dt >= t_stop {
+            stopped += 1;
+        }
+        assert_eq!(
+            x[ix::ALPHA],
+            FOLDED_RAD,
+            "stage {k}: the joint must hold its angle"
+        );
+        assert_eq!(x[ix::ALPHA_DOT], 0.0, "stage {k}");
+        assert_eq!(x[ix::YAW], x0[ix::YAW], "stage {k}: yaw held");
+        assert_eq!([x[ix::ROLL], x[ix::PITCH]], [0.0, 0.0], "stage {k}: level");
+        assert_eq!(
+            [x[ix::P], x[ix::Q], x[ix::R]],
+            [0.0; 3],
+            "stage {k}: no rates"
+        );
+    }
+    assert!(
+        stopped > 0,
+        "the plan never comes to a stop within its horizon"
+    );
+    let hover = hover_input(&VehicleParams::from(&cfg.vehicle));
+    assert!(out.plan.u.iter().all(|u| *u == hover), "hover inputs");
+}
+
+#[test]
+fn failures_fly_the_shifted_plan_then_brake_holding_the_joint_then_recover() {
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let (mut prev, mut t) = good_cycles(&mut p);
+
+    // WHEN K − 1 cycles fail, 1, 2 and 1 stages apart
+    for (i, s) in [1usize, 2, 1].into_iter().enumerate() {
+        t += s as f64 * cfg.mpc.dt_s;
+        let x0 = unrecoverable(&prev.plan.x[s], [0.5, -0.3, 0.1]);
+        let out = step(&mut p, x0, t);
+        // THEN each flies the previous plan (the last one flown) shifted by the elapsed stages
+        assert!(
+            is_qp_failed(&out.status),
+            "failure {}: {:?}",
+            i + 1,
+            out.status
+        );
+        assert_flies_shifted(&cfg, &out, &prev, s, &x0, t);
+        prev = out;
+    }
+
+    // WHEN the K-th consecutive cycle fails
+    t += cfg.mpc.dt_s;
+    let x0 = unrecoverable(&prev.plan.x[1], [0.5, -0.3, 0.1]);
+    let out = step(&mut p, x0, t);
+    // THEN the braking plan: speed falls at brake_decel_mps2, the joint stays folded
+    assert!(is_fallback(&out.status), "failure {K}: {:?}", out.status);
+    assert!(!out.status.is_success());
+    assert_brakes_and_holds(&cfg, &out, &x0);
+
+    // WHEN the next cycle's state is fine THEN it plans normally again
+    t += cfg.mpc.dt_s;
+    let mut x = hover_state([out.plan.x[1][0], out.plan.x[1][1], -1.2], 0.0);
+    x[ix::ALPHA] = FOLDED_RAD;
+    let rec = step(&mut p, x, t);
+    assert_eq!(rec.status, PlanStatus::Converged, "recovery");
+
+    // AND the failure count restarted: K − 1 failures are QpFailed again, the K-th brakes
+    let mut prev = rec;
+    for i in 1..=K {
+        t += cfg.mpc.dt_s;
+        let x0 = unrecoverable(&prev.plan.x[1], [-0.4, 0.2, 0.0]);
+        let out = step(&mut p, x0, t);
+        if i < K {
+            assert!(
+                is_qp_failed(&out.status),
+                "after recovery, failure {i}: {:?}",
+                out.status
+            );
+            assert_flies_shifted(&cfg, &out, &prev, 1, &x0, t);
+        } else {
+            assert!(
+                is_fallback(&out.status),
+                "after recovery, failure {i}: {:?}",
+                out.status
+            );
+            assert_brakes_and_holds(&cfg, &out, &x0);
+        }
+        prev = out;
+    }
+}
+
+#[test]
+fn a_failure_without_a_previous_plan_brakes_at_once() {
+    // GIVEN a fresh planner (no plan to shift) WHEN the first solve fails
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let x0 = unrecoverable(&hover_state([1.0, -2.0, -1.5], 0.7), [0.3, 0.4, -0.1]);
+    let out = step(&mut p, x0, 0.0);
+    // THEN it brakes and holds, joint folded
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    assert_brakes_and_holds(&cfg, &out, &x0);
+    assert!(
+        p.take_failed_qp().is_some(),
+        "the failed QP is kept for writing out"
+    );
+}
+
+#[test]
+fn after_a_reset_the_first_failure_brakes_instead_of_flying_a_stale_plan() {
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let (prev, t) = good_cycles(&mut p);
+    let t = t + cfg.mpc.dt_s;
+    p.reset();
+    let x0 = unrecoverable(&prev.plan.x[1], [0.5, 0.0, 0.0]);
+    let out = step(&mut p, x0, t);
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    assert_brakes_and_holds(&cfg, &out, &x0);
+}
+
+/// The SQP's clock reads (src/mpc/sqp.rs, src/mpc/planner.rs): `step` reads the start (which
+/// sets the deadline, start + budget) and the end of the reference phase; each SQP iteration
+/// reads t0 before linearizing, t1 after, t2 after the QP and t3 after the line search. Before
+/// the QP of iteration i ≥ 1 the loop stops when t1 + (t3 − t0 of the last iteration) passes
+/// the deadline. With every read advancing τ, t1 of iteration i is (3 + 4i)·τ and the last
+/// iteration took 3τ: it stops before iteration i when (6 + 4i)·τ > budget, having done i.
+fn iterations_the_clock_allows(tick_s: f64, budget_s: f64) -> usize {
+    (1..)
+        .find(|&i| (6 + 4 * i) as f64 * tick_s > budget_s)
+        .expect("finite")
+}
+
+/// A problem that never converges: tolerances no iterate meets, the position step of
+/// tests/mpc.rs towards (2, 1, 2), iteration cap 50.
+fn never_converging() -> (Config, State, [[f64; 3]; 2]) {
+    let mut cfg = config();
+    cfg.mpc.stationarity_tol = 1e-300;
+    cfg.mpc.feasibility_tol = 1e-300;
+    (
+        cfg,
+        hover_state([0.0, 0.0, -1.2], 0.0),
+        [[0.0, 0.0, 1.2], [2.0, 1.0, 2.0]],
+    )
+}
+
+fn solve_on(cfg: &Config, x0: State, wps: &[[f64; 3]], clock: &FakeClock) -> PlannerOutput {
+    Planner::new(cfg)
+        .step(&PlannerInput {
+            state: x0,
+            segments: &[],
+            reference: wps,
+            time_s: 0.0,
+            clock,
+        })
+        .expect("valid input")
+}
+
+#[test]
+fn the_time_budget_stops_the_sqp_after_the_iterations_the_clock_allows() {
+    // The premise: on a clock that stands still the problem does not converge, and it
+    // iterates longer than any budget below allows.
+    let (mut cfg, x0, wps) = never_converging();
+    let unbounded = solve_on(&cfg, x0, &wps, &FakeClock::new(0.0));
+    assert_ne!(unbounded.status, PlanStatus::Converged);
+    assert_ne!(unbounded.status, PlanStatus::TimeBudget);
+    // Budgets between ticks: (6 + 4i)·τ never equals the budget, so rounding cannot decide.
+    for (tick_ms, budget_ms) in [(5.0, 55.0), (5.0, 100.0), (3.0, 100.0), (2.0, 90.0)] {
+        cfg.mpc.time_budget_ms = budget_ms;
+        let want = iterations_the_clock_allows(tick_ms / 1000.0, budget_ms / 1000.0);
+        assert!(
+            want < unbounded.iterations,
+            "test set-up: {want} iterations allowed"
+        );
+        let clock = FakeClock::new(tick_ms / 1000.0);
+        let out = solve_on(&cfg, x0, &wps, &clock);
+        assert_eq!(
+            (out.status.clone(), out.iterations),
+            (PlanStatus::TimeBudget, want),
+            "tick {tick_ms} ms, budget {budget_ms} ms ({} clock reads)",
+            clock.reads.get()
+        );
+        assert!(out.plan.x.iter().flatten().all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn an_iterate_stopped_by_the_budget_with_large_defects_is_not_flown() {
+    // GIVEN good cycles, then a cycle whose clock allows one SQP iteration (tick 10 ms,
+    // budget 60 ms: the loop stops before iteration 1 since (6 + 4)·10 ms > 60 ms) from a
+    // state 0.5 m and 1 m/s off the plan: one Gauss–Newton step leaves dynamics defects above
+    // acceptable_feasibility_tol
+    let mut cfg = config();
+    cfg.mpc.time_budget_ms = 60.0;
+    cfg.mpc.acceptable_feasibility_tol = 1e-3;
+    let mut p = Planner::new(&cfg);
+    let (prev, t) = good_cycles(&mut p);
+    let t = t + cfg.mpc.dt_s;
+    let mut x0 = prev.plan.x[1];
+    x0[ix::PE] += 0.5;
+    x0[ix::VE] -= 1.0;
+    let clock = FakeClock::new(0.010);
+    let out = p
+        .step(&PlannerInput {
+            state: x0,
+            segments: &[],
+            reference: &WAYPOINTS,
+            time_s: t,
+            clock: &clock,
+        })
+        .expect("valid input");
+    // THEN that iterate is dropped and the previous plan, shifted, is flown
+    assert_eq!(out.iterations, 1);
+    assert!(
+        out.feasibility > cfg.mpc.acceptable_feasibility_tol,
+        "test set-up: defect {:.2e}",
+        out.feasibility
+    );
+    assert!(is_qp_failed(&out.status), "{:?}", out.status);
+    assert_flies_shifted(&cfg, &out, &prev, 1, &x0, t);
+}
