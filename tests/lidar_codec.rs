@@ -299,3 +299,101 @@ proptest! {
         prop_assert_eq!(&got[got.len() - keep..], &expect[from..]);
     }
 }
+
+/// Standard nodes whose bytes cannot pass for a node when read out of step, so the decoder is
+/// back in step exactly one node after a corrupted one. A 5-byte window starting at byte
+/// 1, 2, 3 or 4 of a node has, as its byte 1, byte 2 (angle_q6 >> 7), byte 3 or byte 4 (the
+/// distance bytes) of that node or byte 0 of the next; C must be 1 there. Even angle_q6 >> 7,
+/// even distance bytes and non-start nodes (byte 0 bit 0 = S = 0) make every such window fail.
+fn standard_nodes_that_resync_at_once(count: usize) -> Vec<(u16, u16)> {
+    (0..count)
+        .map(|i| {
+            let angle = ((2 * i) % 180) as u16 * 128 + (i % 128) as u16; // angle_q6 >> 7 even
+            let dist = (0x0202 + 0x0404 * (i % 60)) as u16; // both bytes even
+            (angle, dist)
+        })
+        .collect()
+}
+
+#[test]
+fn a_corrupted_standard_node_is_dropped_counted_and_every_other_node_arrives() {
+    let points = standard_nodes_that_resync_at_once(60);
+    // standard_stream sets S on node 0 only among these (i % 50 == 0 for i = 0 and 50):
+    // keep the corrupted node and the next away from them.
+    for (what, byte, mask) in [("check bit C", 1usize, 0x01u8), ("S = !S", 0, 0x01)] {
+        for j in [1usize, 17, 48] {
+            let (mut bytes, sent) = standard_stream(&points);
+            let at = Descriptor::SIZE + j * Node::SIZE + byte;
+            bytes[at] ^= mask;
+            assert_eq!(
+                Node::decode_standard(&bytes[at - byte..][..5].try_into().unwrap()),
+                None
+            );
+            let (events, d) = decode_all(&bytes);
+            let mut want = sent.clone();
+            want.remove(j);
+            assert_eq!(nodes(&events), want, "{what} broken in node {j}");
+            assert_eq!(d.stats.dropped_nodes, 1, "{what} broken in node {j}");
+            assert_eq!(
+                d.stats.skipped_bytes,
+                Node::SIZE as u64,
+                "{what} in node {j}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_corrupted_capsule_is_dropped_counted_and_every_other_node_arrives() {
+    for dense in [false, true] {
+        let n = if dense {
+            DENSE_SAMPLES
+        } else {
+            EXPRESS_SAMPLES
+        };
+        let (good, expect) = capsule_stream(dense, 640, 2);
+        let capsules = (good.len() - Descriptor::SIZE) / 84;
+        // A distance byte (checksum fails), or the sync nibble of byte 0 (0xA → 0xE).
+        for (what, offset, mask, bad_sums) in
+            [("distance", 40usize, 0x10u8, 1u64), ("sync", 0, 0x40, 0)]
+        {
+            for j in [0usize, 1, 7, capsules - 2] {
+                let mut bytes = good.clone();
+                bytes[Descriptor::SIZE + j * 84 + offset] ^= mask;
+                let (events, d) = decode_all(&bytes);
+                let got: Vec<(u16, u32)> = nodes(&events)
+                    .iter()
+                    .map(|n| (n.angle_q6, n.dist_q2))
+                    .collect();
+                // Capsule j is lost, and capsule j − 1 with it: its samples spread up to
+                // capsule j's start angle. Every other capsule decodes as before.
+                let lost = j.saturating_sub(1) * n..(j + 1) * n;
+                let want: Vec<(u16, u32)> = expect
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| !lost.contains(i))
+                    .map(|(_, p)| *p)
+                    .collect();
+                let ctx = format!("dense {dense}, {what} of capsule {j} corrupted");
+                assert_eq!(got, want, "{ctx}");
+                assert_eq!(d.stats.bad_checksums, bad_sums, "{ctx}");
+                assert_eq!(d.stats.dropped_nodes, lost.len() as u64, "{ctx}");
+                assert_eq!(d.stats.skipped_bytes, 84, "{ctx}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_clean_stream_drops_nothing() {
+    for dense in [false, true] {
+        let (bytes, expect) = capsule_stream(dense, 640, 2);
+        let (events, d) = decode_all(&bytes);
+        assert_eq!(nodes(&events).len(), expect.len());
+        assert_eq!(d.stats, Default::default(), "dense {dense}");
+    }
+    let (bytes, sent) = standard_stream(&standard_nodes_that_resync_at_once(60));
+    let (events, d) = decode_all(&bytes);
+    assert_eq!(nodes(&events), sent);
+    assert_eq!(d.stats, Default::default());
+}

@@ -1,7 +1,9 @@
 //! The device → host byte-stream decoder: descriptors, single responses and measurement
 //! streams, resynchronizing after garbage, truncation or corruption.
 
-use super::capsule::{self, Capsule, CapsuleFault, CapsulePairer, CAPSULE_SIZE};
+use super::capsule::{
+    self, Capsule, CapsuleFault, CapsulePairer, CAPSULE_SIZE, DENSE_SAMPLES, EXPRESS_SAMPLES,
+};
 use super::node::Node;
 use super::response::{AnswerType, Descriptor, DeviceInfo, Health, LidarConf, SampleRate};
 use super::{RplidarError, SYNC_5A, SYNC_A5};
@@ -36,6 +38,12 @@ pub struct DecoderStats {
     pub bad_checksums: u64,
     /// Single responses too short for their type.
     pub bad_responses: u64,
+    /// Measurements lost to a corrupted frame where one was due (right after the descriptor
+    /// or the previous frame): a standard node failing its check bits counts 1; a capsule
+    /// failing its sync nibbles or checksum counts its own samples and those of the capsule
+    /// before it, whose angles needed its start angle. Bytes skipped while out of step are
+    /// in `skipped_bytes` only: what they held is unknown.
+    pub dropped_nodes: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -52,6 +60,11 @@ pub struct Decoder {
     pos: usize,
     state: State,
     pairer: CapsulePairer,
+    /// Samples of the capsule waiting in `pairer` for its successor.
+    pending_samples: usize,
+    /// A frame is due at `pos`: the last step in the stream consumed a frame or the
+    /// descriptor, so a failed check there is a corrupted frame, not misalignment.
+    in_step: bool,
     nodes: Vec<Node>,
     pub stats: DecoderStats,
 }
@@ -77,6 +90,8 @@ impl Decoder {
             pos: 0,
             state: State::Descriptor,
             pairer: CapsulePairer::default(),
+            pending_samples: 0,
+            in_step: false,
             nodes: Vec::with_capacity(40),
             stats: DecoderStats::default(),
         }
@@ -88,6 +103,8 @@ impl Decoder {
         self.pos = 0;
         self.state = State::Descriptor;
         self.pairer.reset();
+        self.pending_samples = 0;
+        self.in_step = false;
     }
 
     /// The descriptor of the measurement stream being decoded, if any.
@@ -143,6 +160,8 @@ impl Decoder {
         };
         out.push(Event::Descriptor(d));
         self.pairer.reset();
+        self.pending_samples = 0;
+        self.in_step = true;
         self.state = if d.multiple {
             State::Stream(d)
         } else {
@@ -171,6 +190,13 @@ impl Decoder {
     }
 
     fn frame(&mut self, d: Descriptor, out: &mut Vec<Event>) -> Step {
+        let step = self.frame_step(d, out);
+        self.in_step =
+            matches!(step, Step::Used(_)) || (self.in_step && matches!(step, Step::NeedMore));
+        step
+    }
+
+    fn frame_step(&mut self, d: Descriptor, out: &mut Vec<Event>) -> Step {
         let len = d.length as usize;
         let Some(b) = self.buf.get(self.pos..self.pos + len) else {
             return Step::NeedMore;
@@ -180,7 +206,10 @@ impl Decoder {
                 let raw: [u8; 5] = b.try_into().unwrap_or([0; 5]);
                 match Node::decode_standard(&raw) {
                     Some(n) => out.push(Event::Node(n)),
-                    None => return Step::Skip,
+                    None => {
+                        self.stats.dropped_nodes += u64::from(self.in_step);
+                        return Step::Skip;
+                    }
                 }
             }
             AnswerType::Capsuled | AnswerType::DenseCapsuled => {
@@ -188,20 +217,31 @@ impl Decoder {
                     Ok(r) => r,
                     Err(_) => return Step::Skip,
                 };
+                let express = d.answer == AnswerType::Capsuled;
+                let samples = if express {
+                    EXPRESS_SAMPLES
+                } else {
+                    DENSE_SAMPLES
+                };
                 if let Err(f) = capsule::check(raw) {
                     if f == CapsuleFault::Checksum {
                         self.stats.bad_checksums += 1;
                     }
+                    if self.in_step {
+                        self.stats.dropped_nodes += (samples + self.pending_samples) as u64;
+                    }
                     self.pairer.reset();
+                    self.pending_samples = 0;
                     return Step::Skip;
                 }
-                let c = if d.answer == AnswerType::Capsuled {
+                let c = if express {
                     Capsule::parse_express(raw)
                 } else {
                     Capsule::parse_dense(raw)
                 };
                 self.nodes.clear();
                 self.pairer.push(c, &mut self.nodes);
+                self.pending_samples = samples;
                 out.extend(self.nodes.iter().map(|&n| Event::Node(n)));
             }
             answer => out.push(Event::Response {
