@@ -1,6 +1,10 @@
 //! Independent reader: Slamtec's own SDK (PyPI `pyrplidarsdk`, in its own process) reads the
 //! project's device emulator through a pty and must get the points the emulator streamed.
-//! Skips with a printed note when python3 or the package is missing.
+//! Skips with a printed note when python3 or the package is missing; fails instead when `CI`
+//! is set.
+
+#[path = "common/peer.rs"]
+mod peer;
 
 use morphoplan::lidar::emulator::frames::StreamKind;
 use morphoplan::lidar::emulator::pty::PtyEmulator;
@@ -74,7 +78,7 @@ fn run_reader(path: &str, revs: usize) -> (bool, String, String) {
 
 fn sdk_reads(kind: StreamKind) {
     if !python_has_sdk() {
-        eprintln!("note: skipping: python3 with pyrplidarsdk is not available (pip install -r hil/requirements.txt)");
+        peer::missing("python3 with pyrplidarsdk");
         return;
     }
     let sent = revolution(640);

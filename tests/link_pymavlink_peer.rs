@@ -2,7 +2,10 @@
 //! (tests/peers/mavlink_decoder.py, strict CRC checks) decodes what the offboard state machine
 //! emits through a whole OFFBOARD/arm sequence, and the fields are checked against
 //! DESIGN.md §9. Skipped with a note when python3 with pymavlink is missing
-//! (`pip install -r hil/requirements.txt`).
+//! (`pip install -r hil/requirements.txt`); fails instead when `CI` is set.
+
+#[path = "common/peer.rs"]
+mod peer;
 
 use morphoplan::config::Config;
 use morphoplan::link::codec::{self, Framer, MavHeader};
@@ -58,7 +61,7 @@ fn pymavlink_decodes_every_message_we_send() {
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        eprintln!("note: skipping: python3 with pymavlink is not available (pip install -r hil/requirements.txt)");
+        peer::missing("python3 with pymavlink");
         return;
     }
     let (bytes, n) = link_bytes();

@@ -1,5 +1,9 @@
 //! Flight records: write → read gives the same records; a file cut anywhere reads back up to
-//! the cut; an independent reader (PyPI `mcap`, `mcap-ros2-support`) opens the file.
+//! the cut; an independent reader (PyPI `mcap`, `mcap-ros2-support`) opens the file (skipped
+//! with a note when missing, failing instead when `CI` is set).
+
+#[path = "common/peer.rs"]
+mod peer;
 
 use morphoplan::config::Config;
 use morphoplan::perception::{Scan, Segment};
@@ -206,7 +210,7 @@ fn independent_mcap_reader_opens_the_record() {
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        eprintln!("note: skipping: python3 with mcap and mcap-ros2-support is not available (pip install -r hil/requirements.txt)");
+        peer::missing("python3 with mcap and mcap-ros2-support");
         return;
     }
     let path = record_file("peer.mcap");
