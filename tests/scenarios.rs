@@ -4,10 +4,14 @@
 use morphoplan::sim::{Shape, World};
 use std::path::{Path, PathBuf};
 
-const NAMES: [&str; 6] = [
+#[path = "common/peer.rs"]
+mod peer;
+
+const NAMES: [&str; 7] = [
     "cluttered_pillars",
     "convex_gap",
     "curved_passage",
+    "forest_5",
     "inclined_passage",
     "narrow_window",
     "open_field",
@@ -17,25 +21,70 @@ fn project_file(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("config/scenarios/{name}.toml"))
 }
 
-#[test]
-fn copies_equal_the_shared_scenarios_when_present() {
-    // A fresh clone has no ../shared: then there is nothing to compare against.
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenarios");
-    if !shared.is_dir() {
-        return;
-    }
-    for name in NAMES {
-        let ours = std::fs::read(project_file(name)).unwrap();
-        let theirs = std::fs::read(shared.join(format!("{name}.toml"))).unwrap();
-        assert!(
-            ours == theirs,
-            "config/scenarios/{name}.toml differs from the shared copy"
-        );
-    }
+/// The file names of a folder, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
 }
 
 #[test]
-fn all_six_load_with_their_geometry() {
+fn the_project_has_every_scenario_named_here() {
+    let ours = listing(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios"));
+    let mut want: Vec<String> = NAMES.iter().map(|n| format!("{n}.toml")).collect();
+    want.push("README.md".into());
+    want.sort();
+    assert_eq!(ours, want);
+}
+
+#[test]
+fn copies_equal_the_shared_scenarios() {
+    // The shared originals sit beside the repository (CI lays a copy there too); a fresh
+    // clone elsewhere has none, and then says so: it fails under CI and notes the skip else.
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenarios");
+    if !shared.is_dir() {
+        assert!(
+            !peer::in_ci(),
+            "{}: missing, and CI is set: nothing to compare the scenario copies with",
+            shared.display()
+        );
+        eprintln!(
+            "note: skipping: {} is missing: the scenario copies are not compared",
+            shared.display()
+        );
+        return;
+    }
+    // Every shared file has an identical copy, and the project has no file the shared
+    // folder lacks.
+    let theirs = listing(&shared);
+    let ours = listing(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios"));
+    assert_eq!(
+        ours, theirs,
+        "config/scenarios and the shared folder list different files"
+    );
+    let mut compared = 0;
+    for name in &theirs {
+        let a = std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("config/scenarios")
+                .join(name),
+        )
+        .unwrap();
+        let b = std::fs::read(shared.join(name)).unwrap();
+        assert!(
+            a == b,
+            "config/scenarios/{name} differs from the shared copy"
+        );
+        compared += 1;
+    }
+    assert!(compared > NAMES.len(), "compared only {compared} files");
+}
+
+#[test]
+fn all_load_with_their_geometry() {
     for name in NAMES {
         let w = World::load(&project_file(name)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(w.name, name);
@@ -48,6 +97,9 @@ fn all_six_load_with_their_geometry() {
     assert_eq!(pillars.expect.must_fold, None);
     let gap = World::load(&project_file("convex_gap")).unwrap();
     assert!(matches!(gap.obstacles[3].shape, Shape::Cylinder { radius_m, .. } if radius_m == 0.5));
+    let forest = World::load(&project_file("forest_5")).unwrap();
+    assert_eq!(forest.obstacles.len(), 14);
+    assert_eq!(forest.expect.reach_goal, Some(true));
     let curved = World::load(&project_file("curved_passage")).unwrap();
     assert!(
         matches!(&curved.obstacles[0].shape, Shape::Polygon { vertices_m } if vertices_m.len() == 27)
