@@ -3,6 +3,13 @@
 //! tests/data/scan_wall.csv was written by a few lines of Python: 502 beams, bearing
 //! b = 2πk/502, range 2 / cos b where |b| ≤ 50° (a wall 2 m ahead), `inf` elsewhere, with
 //! beam 3 set to `nan` and beam 5 to `0`.
+//!
+//! tests/data/scan_two_walls.csv is an asymmetric scene (so a mirrored bearing cannot pass),
+//! also written by a few lines of Python from the hit points, bearing atan2(east, north) in
+//! [0, 2π) (clockwise from the nose = east of north at yaw 0), range hypot(north, east):
+//! wall A at north 2.0 from east 0.30 to 1.50 every 0.04 m, wall B at east −1.20 from north
+//! −0.40 to 0.80 every 0.04 m, 31 returns each, plus `inf` at 0° and 90°, `nan` at 180° and `0`
+//! at 200°; sorted by bearing.
 
 use std::process::Command;
 
@@ -133,5 +140,50 @@ fn bad_pose_missing_file_and_bad_config_exit_2() {
     assert!(
         err.contains("bad_negative_mass.toml: vehicle.mass_kg"),
         "{err}"
+    );
+}
+
+/// `out` holds exactly the segments `want`, each in either direction, on distinct clusters.
+fn assert_segments(out: &str, want: &[[[f64; 2]; 2]]) {
+    let s = parse(out);
+    assert_eq!(s.len(), want.len(), "{out}");
+    let at = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) < 1e-6;
+    for w in want {
+        assert!(
+            s.iter()
+                .any(|(a, b, _)| (at(*a, w[0]) && at(*b, w[1])) || (at(*a, w[1]) && at(*b, w[0]))),
+            "no segment {w:?}: {out}"
+        );
+    }
+    assert_ne!(s[0].2, s[1].2, "two walls, two clusters: {out}");
+}
+
+#[test]
+fn two_walls_of_an_asymmetric_scan_land_where_drawn() {
+    // The points lie exactly on the walls, so each segment runs between its first and last
+    // return: wall A (2.0, 0.3)–(2.0, 1.5), wall B (−0.4, −1.2)–(0.8, −1.2). A bearing read
+    // counterclockwise would put wall A at east −0.3…−1.5 and wall B at east +1.2.
+    let (code, out, err) = segments(&["tests/data/scan_two_walls.csv"]);
+    assert_eq!(code, 0, "{err}");
+    assert_segments(
+        &out,
+        &[[[2.0, 0.3], [2.0, 1.5]], [[-0.4, -1.2], [0.8, -1.2]]],
+    );
+}
+
+#[test]
+fn two_walls_seen_nose_east_from_one_north_half_west() {
+    // Pose (1.0, −0.5), yaw π/2: body (n, e) lands at world (1.0 − e, −0.5 + n), so wall A
+    // runs (0.7, 1.5)–(−0.5, 1.5) and wall B (2.2, −0.9)–(2.2, 0.3). A yaw turned the other
+    // way (world (1.0 + e, −0.5 − n)) would put wall A at east −2.5.
+    let (code, out, err) = segments(&[
+        "tests/data/scan_two_walls.csv",
+        "--pose",
+        "1.0,-0.5,1.5707963267948966",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_segments(
+        &out,
+        &[[[0.7, 1.5], [-0.5, 1.5]], [[2.2, -0.9], [2.2, 0.3]]],
     );
 }
