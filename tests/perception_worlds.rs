@@ -105,14 +105,9 @@ fn two_pillars_with_a_0_30_m_gap_split_at_eps_0_2_and_merge_at_0_35() {
 
 #[test]
 fn shared_scenarios_from_start_and_along_the_reference() {
-    for name in [
-        "cluttered_pillars",
-        "convex_gap",
-        "curved_passage",
-        "inclined_passage",
-        "narrow_window",
-        "open_field",
-    ] {
+    let names = scenario_names();
+    assert!(names.len() >= 7, "bundled scenarios: {names:?}");
+    for name in &names {
         let w = scenario(name);
         let wps = &w.reference.waypoints_m;
         let mut poses = vec![pose(
@@ -131,6 +126,8 @@ fn shared_scenarios_from_start_and_along_the_reference() {
                 poses.push(pose(p[0], p[1], p[2], yaw));
             }
         }
+        let mut checked = 0;
+        let mut segments = 0;
         for p in &poses {
             // Skip poses inside an obstacle (the straight references run into some).
             if w.distance_to_obstacles([p.p_ned_m[0], p.p_ned_m[1]], -p.p_ned_m[2]) < 0.3 {
@@ -140,7 +137,16 @@ fn shared_scenarios_from_start_and_along_the_reference() {
             if name == "open_field" {
                 assert!(segs.is_empty());
             }
+            checked += 1;
+            segments += segs.len();
         }
+        // The start is always clear, and every world but the open field shows something.
+        assert!(checked >= 1, "{name}: no pose checked of {}", poses.len());
+        assert_eq!(
+            segments == 0,
+            name == "open_field",
+            "{name}: {segments} segments"
+        );
     }
 }
 

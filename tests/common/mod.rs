@@ -34,6 +34,21 @@ pub fn cylinder(center: [f64; 2], radius: f64) -> String {
     )
 }
 
+/// The names of the bundled scenarios (config/scenarios/*.toml), sorted.
+pub fn scenario_names() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(|e| {
+            let p = e.expect("entry").path();
+            let toml = p.extension().is_some_and(|x| x == "toml");
+            toml.then(|| p.file_stem().expect("name").to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    names
+}
+
 pub fn scenario(name: &str) -> World {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("config/scenarios/{name}.toml"));
     World::load(&p).unwrap_or_else(|e| panic!("{e}"))
@@ -86,20 +101,20 @@ pub fn worst_boundary_error_m(w: &World, segs: &[Segment], altitude_m: f64) -> f
 }
 
 /// The fraction of the valid hit points within `radius_m` (horizontally) of `center` that
-/// lie within `tol_m` of some segment; 1 when there are none.
+/// lie within `tol_m` of some segment; None when there are none (nothing to cover).
 pub fn coverage(
     points: &[[f64; 2]],
     segs: &[Segment],
     center: [f64; 2],
     radius_m: f64,
     tol_m: f64,
-) -> f64 {
+) -> Option<f64> {
     let near: Vec<&[f64; 2]> = points
         .iter()
         .filter(|p| (p[0] - center[0]).hypot(p[1] - center[1]) <= radius_m)
         .collect();
     if near.is_empty() {
-        return 1.0;
+        return None;
     }
     let covered = near
         .iter()
@@ -108,11 +123,12 @@ pub fn coverage(
                 .any(|s| point_segment_distance(***p, s.start_m, s.end_m) <= tol_m)
         })
         .count();
-    covered as f64 / near.len() as f64
+    Some(covered as f64 / near.len() as f64)
 }
 
 /// Runs the extractor on a simulated scan and checks issue 3's accuracy bounds: every
 /// segment within 2 cm (4 cm noisy) of a boundary, ≥ 90 % of hits within 2.5 m covered to 5 cm.
+/// A scan without hits within 2.5 m passes only when the world has no obstacle there.
 /// Returns the segments for further checks.
 pub fn check_accuracy(
     w: &World,
@@ -131,14 +147,18 @@ pub fn check_accuracy(
         err <= tol,
         "segment {err:.4} m from the boundary (tol {tol}) at {pose:?}: {segs:?}"
     );
-    let c = coverage(
-        ex.points_ne_m(),
-        &segs,
-        [pose.p_ned_m[0], pose.p_ned_m[1]],
-        2.5,
-        0.05,
-    );
-    assert!(c >= 0.9, "coverage {c:.3} at {pose:?} (noisy {noisy})");
+    let center = [pose.p_ned_m[0], pose.p_ned_m[1]];
+    match coverage(ex.points_ne_m(), &segs, center, 2.5, 0.05) {
+        Some(c) => assert!(c >= 0.9, "coverage {c:.3} at {pose:?} (noisy {noisy})"),
+        None => {
+            // 0.1 m of slack for noise at the rim of the 2.5 m disc.
+            let d = w.distance_to_obstacles(center, alt);
+            assert!(
+                d > 2.4,
+                "no hit within 2.5 m at {pose:?}, yet an obstacle is {d:.3} m away"
+            );
+        }
+    }
     segs
 }
 
