@@ -1,4 +1,8 @@
-//! The obstacle cost on segments that perception extracts from ray-cast scans.
+//! The obstacle cost on segments that perception extracts from ray-cast scans, and the
+//! `costmap` CLI's CSV against an independent J_o (tests/common/obstacle_cost.rs).
+
+#[path = "common/obstacle_cost.rs"]
+mod obstacle_cost;
 
 use morphoplan::config::Config;
 use morphoplan::cost::{ObstacleCost, ObstacleParams};
@@ -114,4 +118,99 @@ fn costmap_cli_rejects_a_bad_pose() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--at \"1,nan\""));
+}
+
+/// `costmap --csv` rows: (north, east, cost, mu, d*).
+fn costmap_csv(args: &[&str], name: &str) -> Vec<[f64; 5]> {
+    let dir =
+        std::env::temp_dir().join(format!("morphoplan-costmap-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, csv) = (dir.join("c.png"), dir.join("c.csv"));
+    let out = bin()
+        .arg("costmap")
+        .args(args)
+        .arg("--png")
+        .arg(&png)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("number")).collect();
+            v.try_into().expect("five columns")
+        })
+        .collect()
+}
+
+#[test]
+fn costmap_csv_equals_an_independent_obstacle_cost_at_every_cell() {
+    // narrow_window from 0.67 m before the wall, the README's figure pose, on a 0.1 m grid
+    // whose cell centres (0.6 − 1.2 + 0.05 + 0.1 k) print exactly with 4 decimals. The
+    // segments are the crate's perception of the same ray-cast scan; J_o, μ and d* are
+    // recomputed from the formulas.
+    let world = World::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/scenarios/narrow_window.toml"
+    )))
+    .unwrap();
+    let cfg = Config::default();
+    let segs = segments(&world, &cfg, [0.6, 0.0, 0.0]);
+    assert!(segs.len() >= 4, "{segs:?}");
+    let (w_o, d0) = (cfg.cost.obstacle_weight, cfg.cost.d0_m);
+    for crf in [true, false] {
+        let mut args = vec![
+            "config/scenarios/narrow_window.toml",
+            "--at",
+            "0.6,0,0",
+            "--extent",
+            "1.2",
+            "--resolution",
+            "0.1",
+        ];
+        if !crf {
+            args.push("--no-crf");
+        }
+        let rows = costmap_csv(&args, if crf { "crf" } else { "no-crf" });
+        assert_eq!(rows.len(), 24 * 24);
+        let (mut passage, mut one_sided) = (0, 0);
+        for (i, r) in rows.iter().enumerate() {
+            // Row-major from the south-west corner: north by row, east by column.
+            let (row, col) = (i / 24, i % 24);
+            let cell = [-0.55 + 0.1 * row as f64, -1.15 + 0.1 * col as f64];
+            assert!(
+                (r[0] - cell[0]).abs() < 1e-9 && (r[1] - cell[1]).abs() < 1e-9,
+                "cell {i}: {r:?}"
+            );
+            let (j, mu, d) = obstacle_cost::obstacle_cost([r[0], r[1]], &segs, w_o, d0, crf);
+            let ctx = format!(
+                "crf {crf} at ({}, {}): csv {r:?}, independent ({j}, {mu}, {d})",
+                r[0], r[1]
+            );
+            assert!((r[2] - j).abs() < 1e-6, "J_o: {ctx}");
+            assert!((r[3] - mu).abs() < 1e-6, "mu: {ctx}");
+            assert!((r[4] - d).abs() < 1e-4, "d*: {ctx}");
+            passage += usize::from(mu < 0.5 && j > 1e-3);
+            one_sided += usize::from(mu == 1.0 && j > 0.1);
+        }
+        // The grid spans the slot (μ ≈ 0 on its centre line) and plain wall (μ = 1).
+        // (Measured: 37 and 17 such cells with the factor, 0 and 336 without.)
+        if crf {
+            assert!(passage >= 10, "{passage} cells inside a passage");
+        } else {
+            assert_eq!(passage, 0);
+        }
+        assert!(
+            one_sided >= 10,
+            "crf {crf}: {one_sided} cells before a plain wall"
+        );
+    }
 }
