@@ -67,7 +67,8 @@ proptest! {
                     let s = t * k as f64 / 20.0;
                     prop_assert!(w.distance_to_obstacles([n + s * heading.cos(), e + s * heading.sin()], 1.2) > -1e-9);
                 }
-                prop_assert!(marched.is_some_and(|m| (m - t).abs() < 1e-6), "cast {t}, marched {marched:?}");
+                let agree = marched.is_some_and(|m| (m - t).abs() < 1e-6);
+                prop_assert!(agree, "cast {t}, marched {marched:?}");
             }
             // A miss must be one: marching along the ray finds nothing either.
             None => prop_assert!(marched.is_none(), "no hit cast, marched to {marched:?}"),
