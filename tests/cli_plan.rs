@@ -7,10 +7,26 @@ use serde_json::Value;
 use std::path::PathBuf;
 use std::process::Command;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("morphoplan-cli-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// A folder of its own for one test, removed when the test ends.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir =
+            std::env::temp_dir().join(format!("morphoplan-cli-plan-{}-{test}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 fn plan(args: &[&str]) -> (i32, String, String) {
@@ -27,8 +43,8 @@ fn plan(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn unbounded_config() -> PathBuf {
-    let p = tmp("budget.toml");
+fn unbounded_config(dir: &Scratch) -> PathBuf {
+    let p = dir.path("budget.toml");
     std::fs::write(&p, "[mpc]\ntime_budget_ms = 10000.0\n").unwrap();
     p
 }
@@ -47,8 +63,8 @@ fn problem(file: &str) -> Value {
 }
 
 /// Solves `file` and checks what every plan must satisfy; returns the output.
-fn solve(file: &str, repeat: usize) -> Value {
-    let cfg = unbounded_config();
+fn solve(dir: &Scratch, file: &str, repeat: usize) -> Value {
+    let cfg = unbounded_config(dir);
     let (code, out, err) = plan(&[
         file,
         "--config",
@@ -154,7 +170,8 @@ fn solve(file: &str, repeat: usize) -> Value {
 
 #[test]
 fn window_problem_converges_within_bounds_and_folds_for_the_slot() {
-    let v = solve("tests/data/window_problem.json", 1);
+    let dir = Scratch::new("window");
+    let v = solve(&dir, "tests/data/window_problem.json", 1);
     // The slot (0.3175 m wide, wall face at north 1.273) is 0.67 m ahead: the plan folds.
     let joint = numbers(&v["plan"]["joint_rad"]);
     let folded = joint.iter().cloned().fold(0.0, f64::max);
@@ -163,7 +180,8 @@ fn window_problem_converges_within_bounds_and_folds_for_the_slot() {
 
 #[test]
 fn pillars_problem_converges_within_bounds_and_repeats() {
-    let v = solve("tests/data/pillars_problem.json", 3);
+    let dir = Scratch::new("pillars");
+    let v = solve(&dir, "tests/data/pillars_problem.json", 3);
     // The plan heads along the reference (north) from north 0.3.
     let pos = v["plan"]["position_ned_m"].as_array().unwrap();
     let end = numbers(&pos[pos.len() - 1]);
@@ -172,14 +190,15 @@ fn pillars_problem_converges_within_bounds_and_repeats() {
 
 #[test]
 fn a_vehicle_falling_at_5_mps_brakes_at_full_thrust_and_never_beyond() {
+    let dir = Scratch::new("falling");
     // The window problem without obstacles, sinking at 5 m/s: stopping within the horizon
     // needs the thrust bound, so the bound is active and must hold.
     let mut pb = problem("tests/data/window_problem.json");
     pb["state"]["velocity_ned_mps"] = serde_json::json!([0.0, 0.0, 5.0]);
     pb["segments"] = serde_json::json!([]);
-    let file = tmp("falling.json");
+    let file = dir.path("falling.json");
     std::fs::write(&file, pb.to_string()).unwrap();
-    let v = solve(file.to_str().unwrap(), 1);
+    let v = solve(&dir, file.to_str().unwrap(), 1);
     let max = v["plan"]["thrust_n"]
         .as_array()
         .unwrap()
@@ -195,6 +214,7 @@ fn a_vehicle_falling_at_5_mps_brakes_at_full_thrust_and_never_beyond() {
 
 #[test]
 fn bad_problems_exit_2_naming_the_file() {
+    let dir = Scratch::new("bad");
     let (code, out, err) = plan(&["tests/data/no_such_problem.json"]);
     assert_eq!((code, out.as_str()), (2, ""));
     assert!(
@@ -202,7 +222,7 @@ fn bad_problems_exit_2_naming_the_file() {
         "{err}"
     );
 
-    let bad = tmp("bad.json");
+    let bad = dir.path("bad.json");
     std::fs::write(&bad, r#"{"state": {}}"#).unwrap();
     let (code, _, err) = plan(&[bad.to_str().unwrap()]);
     assert_eq!(code, 2);
@@ -214,7 +234,7 @@ fn bad_problems_exit_2_naming_the_file() {
     // A problem without waypoints is rejected by the planner, not solved.
     let mut v = problem("tests/data/window_problem.json");
     v["reference"]["waypoints_m"] = Value::Array(vec![]);
-    let empty = tmp("no_waypoints.json");
+    let empty = dir.path("no_waypoints.json");
     std::fs::write(&empty, v.to_string()).unwrap();
     let (code, _, err) = plan(&[empty.to_str().unwrap()]);
     assert_eq!(code, 2);

@@ -10,10 +10,26 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("morphoplan-cli-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// A folder of its own for one test, removed when the test ends.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir =
+            std::env::temp_dir().join(format!("morphoplan-cli-sim-{}-{test}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 fn bin() -> Command {
@@ -37,7 +53,7 @@ fn p(path: &Path) -> &str {
 
 /// A level leg north from the origin to `goal_n` m at 1.2 m, with a wall whose face is at
 /// east 2.0 (north −1 … 2), and the given `[expect]` lines.
-fn leg(name: &str, goal_n: f64, duration_s: f64, expect: &str) -> PathBuf {
+fn leg(dir: &Scratch, name: &str, goal_n: f64, duration_s: f64, expect: &str) -> PathBuf {
     let text = format!(
         "name = \"{name}\"\ndescription = \"a short leg beside a wall\"\n\
          duration_s = {duration_s}\n\
@@ -48,7 +64,7 @@ fn leg(name: &str, goal_n: f64, duration_s: f64, expect: &str) -> PathBuf {
          [[obstacles]]\nshape = \"box\"\ncenter_m = [0.5, 2.1]\nsize_m = [3.0, 0.2]\n\
          height_m = [0.0, 2.5]\n"
     );
-    let path = tmp(&format!("{name}.toml"));
+    let path = dir.path(&format!("{name}.toml"));
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -70,7 +86,9 @@ fn f(v: &Value, key: &str) -> f64 {
 
 #[test]
 fn met_expectations_exit_0_with_the_json_metrics() {
+    let dir = Scratch::new("met");
     let s = leg(
+        &dir,
         "met",
         0.5,
         4.0,
@@ -150,7 +168,7 @@ fn met_expectations_exit_0_with_the_json_metrics() {
     assert!(f(pl, "sqp_iterations_mean") >= 1.0);
 
     // --json FILE writes the same document; --no-crf says so.
-    let j = tmp("met.json");
+    let j = dir.path("met.json");
     let (code, out, err) = run(bin().args(["sim", p(&s), "--no-crf", "--json", p(&j)]));
     assert_eq!(code, 0, "{err}");
     assert!(!out.contains('{'), "the JSON went to the file: {out}");
@@ -163,8 +181,15 @@ fn met_expectations_exit_0_with_the_json_metrics() {
 
 #[test]
 fn unmet_expectations_exit_1_naming_them() {
+    let dir = Scratch::new("unmet");
     // 1.5 m at 0.2 m/s takes longer than the 1 s allowed, and nothing here makes it fold.
-    let s = leg("unmet", 1.5, 1.0, "reach_goal = true\nmust_fold = true");
+    let s = leg(
+        &dir,
+        "unmet",
+        1.5,
+        1.0,
+        "reach_goal = true\nmust_fold = true",
+    );
     let (code, out, err) = run(bin().args(["sim", p(&s), "--json", "-"]));
     assert_eq!(code, 1, "{out}\n{err}");
     assert!(out.contains("expectations: FAIL ("), "{out}");
@@ -190,16 +215,17 @@ fn unmet_expectations_exit_1_naming_them() {
 
 #[test]
 fn all_exits_1_when_one_scenario_fails_and_0_when_all_pass() {
-    let dir = tmp("all");
-    std::fs::create_dir_all(&dir).unwrap();
-    let met = leg("all_met", 0.5, 4.0, "reach_goal = true");
-    std::fs::copy(&met, dir.join("a.toml")).unwrap();
-    let (code, out, err) = run(bin().args(["sim", "--all", p(&dir), "--json", "-"]));
+    let dir = Scratch::new("all");
+    let all = dir.path("all");
+    std::fs::create_dir_all(&all).unwrap();
+    let met = leg(&dir, "all_met", 0.5, 4.0, "reach_goal = true");
+    std::fs::copy(&met, all.join("a.toml")).unwrap();
+    let (code, out, err) = run(bin().args(["sim", "--all", p(&all), "--json", "-"]));
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(out.contains("| all_met | on | yes |"), "{out}");
-    let unmet = leg("all_unmet", 1.5, 1.0, "reach_goal = true");
-    std::fs::copy(&unmet, dir.join("b.toml")).unwrap();
-    let (code, out, err) = run(bin().args(["sim", "--all", p(&dir), "--json", "-"]));
+    let unmet = leg(&dir, "all_unmet", 1.5, 1.0, "reach_goal = true");
+    std::fs::copy(&unmet, all.join("b.toml")).unwrap();
+    let (code, out, err) = run(bin().args(["sim", "--all", p(&all), "--json", "-"]));
     assert_eq!(code, 1, "{out}\n{err}");
     let rows = metrics(&out);
     let names: Vec<&str> = rows
@@ -214,16 +240,17 @@ fn all_exits_1_when_one_scenario_fails_and_0_when_all_pass() {
 
 #[test]
 fn bad_input_exits_2_naming_what_is_wrong() {
-    let bad = tmp("bad_key.toml");
-    let text = std::fs::read_to_string(leg("bad", 0.5, 1.0, "reach_goal = true")).unwrap();
+    let dir = Scratch::new("bad");
+    let bad = dir.path("bad_key.toml");
+    let text = std::fs::read_to_string(leg(&dir, "bad", 0.5, 1.0, "reach_goal = true")).unwrap();
     std::fs::write(
         &bad,
         text.replace("[expect]\n", "[expect]\nreach_gaol = true\n"),
     )
     .unwrap();
-    let empty = tmp("empty_dir");
+    let empty = dir.path("empty_dir");
     std::fs::create_dir_all(&empty).unwrap();
-    let good = leg("good", 0.5, 1.0, "reach_goal = true");
+    let good = leg(&dir, "good", 0.5, 1.0, "reach_goal = true");
     let cases: [(Vec<&str>, &str); 5] = [
         (vec!["sim", p(&bad)], "expect.reach_gaol: unknown field"),
         (
@@ -253,8 +280,8 @@ fn bad_input_exits_2_naming_what_is_wrong() {
 }
 
 /// Flies `scenario` with `--record` and returns the record and the flight's metrics.
-fn record(scenario: &Path, name: &str) -> (PathBuf, Value) {
-    let rec = tmp(name);
+fn record(dir: &Scratch, scenario: &Path, name: &str) -> (PathBuf, Value) {
+    let rec = dir.path(name);
     let (code, out, err) =
         run(bin().args(["sim", p(scenario), "--record", p(&rec), "--json", "-"]));
     assert_eq!(code, 0, "{out}\n{err}");
@@ -263,8 +290,9 @@ fn record(scenario: &Path, name: &str) -> (PathBuf, Value) {
 
 #[test]
 fn replay_with_the_recorded_config_reproduces_the_plans_and_another_config_differs() {
-    let s = leg("replayed", 0.5, 4.0, "reach_goal = true");
-    let (rec, m) = record(&s, "replayed.mcap");
+    let dir = Scratch::new("replay");
+    let s = leg(&dir, "replayed", 0.5, 4.0, "reach_goal = true");
+    let (rec, m) = record(&dir, &s, "replayed.mcap");
     let cycles = m["planner"]["cycles"].as_u64().unwrap();
 
     // --json -: the report on stdout, the summary on stderr.
@@ -296,9 +324,9 @@ fn replay_with_the_recorded_config_reproduces_the_plans_and_another_config_diffe
 
     // --config: a 1 m crop hides the wall 2 m away, so every cycle's segments differ;
     // --json FILE writes the report and the summary goes to stdout.
-    let crop = tmp("crop.toml");
+    let crop = dir.path("crop.toml");
     std::fs::write(&crop, "[perception]\nrange_crop_m = 1.0\n").unwrap();
-    let j = tmp("replay.json");
+    let j = dir.path("replay.json");
     let (code, out, err) =
         run(bin().args(["replay", p(&rec), "--config", p(&crop), "--json", p(&j)]));
     assert_eq!(code, 0, "{err}");
@@ -340,17 +368,18 @@ fn replay_with_the_recorded_config_reproduces_the_plans_and_another_config_diffe
 
 #[test]
 fn a_record_write_error_in_mid_flight_is_reported_and_the_file_reads_to_it() {
+    let dir = Scratch::new("cut");
     // GIVEN a file size limit (RLIMIT_FSIZE, with SIGXFSZ ignored so a write past it fails
     // with EFBIG instead of killing the process) at half of what the full record takes
-    let s = leg("cut", 1.5, 12.0, "reach_goal = true");
-    let (full, m) = record(&s, "full.mcap");
+    let s = leg(&dir, "cut", 1.5, 12.0, "reach_goal = true");
+    let (full, m) = record(&dir, &s, "full.mcap");
     let cycles = m["planner"]["cycles"].as_u64().unwrap();
     let limit_kib = std::fs::metadata(&full).unwrap().len() / 2 / 1024;
     assert!(
         cycles >= 20 && limit_kib >= 16,
         "test set-up: {cycles} cycles, {limit_kib} KiB"
     );
-    let cut = tmp("cut.mcap");
+    let cut = dir.path("cut.mcap");
     let (code, out, err) = run(Command::new("bash")
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
