@@ -79,6 +79,10 @@ struct PlanJson {
 struct Output {
     status: String,
     iterations: usize,
+    /// Clarabel's interior-point iterations over all the QPs of the solve.
+    qp_iterations: u32,
+    /// The largest violation of the clearance margin at any node, m (0: none).
+    clearance_slack_m: f64,
     repeats: usize,
     solve_ms: Percentiles,
     cost: CostJson,
@@ -90,6 +94,8 @@ fn to_json(out: &PlannerOutput, repeats: usize, times: &[f64]) -> Output {
     Output {
         status: status_name(&out.status),
         iterations: out.iterations,
+        qp_iterations: out.qp_iterations,
+        clearance_slack_m: out.clearance_slack_m,
         repeats,
         solve_ms: Percentiles {
             p50: percentile(times, 50.0),

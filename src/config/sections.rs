@@ -765,7 +765,9 @@ pub struct SafetyConfig {
     /// Deceleration of the braking plan, m/s². Default 1.0; > 0.
     pub brake_decel_mps2: f64,
     /// Distance each prop disc of a plan keeps from the seen obstacle segments beyond the
-    /// prop radius (`mpc.clearance_constraints`), m. Default 0.03; [0, 0.5].
+    /// prop radius (`mpc.clearance_constraints`), m. Default 0.05; [0, 0.5]. Under 0.5 m/s²
+    /// gusts the flown footprint strays 2–3 cm from its plan: with 0.03 five of ten flights
+    /// through narrow_window and cluttered_pillars touched (−0.006 m), with 0.05 none did.
     pub clearance_margin_m: f64,
 }
 
@@ -774,7 +776,7 @@ impl Default for SafetyConfig {
         Self {
             fallback_after_failures: 3,
             brake_decel_mps2: 1.0,
-            clearance_margin_m: 0.03,
+            clearance_margin_m: 0.05,
         }
     }
 }

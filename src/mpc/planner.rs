@@ -424,3 +424,4 @@ impl Planner {
         self.u.fill(hover_input(&self.prm));
     }
 }
+

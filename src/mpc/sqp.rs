@@ -227,6 +227,16 @@ impl Sqp {
             have_duals = true;
             iterations += 1;
             let step = self.line_search(ocp, x0, refs, x, u);
+            if std::env::var("MP_IT").is_ok() {
+                let d = &self.qp.step;
+                let a = step.unwrap_or(0.0);
+                let mut dp: f64 = 0.0;
+                for k in 1..=6 { let o = x_off(k); for i in [0usize,1,2,8,12] { dp = dp.max((a * d[o + i]).abs()); } }
+                let mut dpall: f64 = 0.0;
+                for k in 1..=ocp.n { let o = x_off(k); for i in [0usize,1,2,8,12] { dpall = dpall.max((a * d[o + i]).abs()); } }
+                eprintln!("flown step {dp:.2e} all {dpall:.2e}");
+                eprintln!("it {iterations} step {step:?} stat {stationarity:.2e} feas {feas:.2e} V {:.3e} S {:.3e} lm {:.1e} qpit {} cost {:.5}", ocp.clearance_violation(x), self.qp.slack_sum(), self.lm, self.qp.iterations, ocp.cost(x, u, refs).total());
+            }
             self.adapt_damping(step);
             let accepted = step.is_some();
             let t3 = clock.now_s();
