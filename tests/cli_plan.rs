@@ -78,17 +78,30 @@ fn solve(dir: &Scratch, file: &str, repeat: usize) -> Value {
     assert_eq!(
         keys,
         [
+            "clearance_slack_m",
             "cost",
             "iterations",
             "plan",
+            "qp_iterations",
             "repeats",
             "solve_ms",
             "status"
         ],
         "{out}"
     );
-    assert_eq!(v["status"], "Converged", "{file}");
-    assert!(v["iterations"].as_u64().unwrap() >= 1);
+    // Converged, or settled: the nodes flown before the next cycle stopped changing (the
+    // equivalence with a fully converged plan is checked in tests/mpc.rs).
+    assert!(
+        v["status"] == "Converged" || v["status"] == "Settled",
+        "{file}: {}",
+        v["status"]
+    );
+    let iterations = v["iterations"].as_u64().unwrap();
+    assert!(iterations >= 1);
+    // Every SQP iteration solves one QP of at least one interior-point iteration.
+    assert!(v["qp_iterations"].as_u64().unwrap() >= iterations, "{out}");
+    let slack = v["clearance_slack_m"].as_f64().unwrap();
+    assert!((0.0..1.0).contains(&slack), "{out}");
     assert_eq!(v["repeats"].as_u64(), Some(repeat as u64));
     let t = &v["solve_ms"];
     let (p50, p99, max) = (

@@ -106,10 +106,12 @@ fn met_expectations_exit_0_with_the_json_metrics() {
             "crf",
             "expect_failures",
             "expect_met",
+            "first_contact",
             "max_deviation_m",
             "max_joint_angle_rad",
             "mean_deviation_m",
             "min_clearance_m",
+            "min_planned_clearance_m",
             "planner",
             "reached_goal",
             "scenario",
@@ -147,6 +149,11 @@ fn met_expectations_exit_0_with_the_json_metrics() {
         "clearance {clr}, deviation {dev}"
     );
     assert!(f(&m, "mean_deviation_m") <= dev && dev < 0.1);
+    // No contact; every plan handed out stayed at least as clear as a node of the flight can
+    // be from a wall 2 m away (within the same deviation).
+    assert!(m["first_contact"].is_null(), "{m}");
+    let planned = f(&m, "min_planned_clearance_m");
+    assert!(planned > 1.5 && planned < 2.0, "planned clearance {planned}");
     assert!(f(&m, "max_joint_angle_rad") < 0.05);
     let pl = &m["planner"];
     let cycles = pl["cycles"].as_u64().unwrap();

@@ -122,8 +122,13 @@ pub struct MpcConfig {
     /// Wall-clock budget per cycle, after which the best acceptable iterate is returned, ms.
     /// Default 60; (0, 10000].
     pub time_budget_ms: f64,
-    /// Real-time iteration: one QP and its full step per cycle. Default false.
-    pub rti: bool,
+    /// SQP iteration cap of a warm cycle (from the previous plan shifted); the cold cap is
+    /// `max_sqp_iterations`. 1 is a real-time iteration scheme. Default 2; [1, 500].
+    pub warm_sqp_iterations: usize,
+    /// A cycle also ends when a step moves no position, yaw or joint angle of the nodes flown
+    /// before the next plan by more than this (m, rad) and the plan may be flown; 0: off.
+    /// Default 1e-3; [0, 0.1].
+    pub settle_tol: f64,
     /// KKT stationarity tolerance ‖∇f + Jᵀλ‖∞ (cost units). Default 1e-3; > 0.
     pub stationarity_tol: f64,
     /// KKT feasibility tolerance: largest dynamics defect (SI units). Default 1e-4; > 0.
@@ -167,7 +172,8 @@ impl Default for MpcConfig {
             rk4_substeps: 1,
             max_sqp_iterations: 20,
             time_budget_ms: 60.0,
-            rti: false,
+            warm_sqp_iterations: 2,
+            settle_tol: 1e-3,
             stationarity_tol: 1e-3,
             feasibility_tol: 1e-4,
             acceptable_feasibility_tol: 1e-2,
@@ -197,6 +203,13 @@ impl MpcConfig {
         );
         c.within_int("rk4_substeps", self.rk4_substeps as u64, 1, 20);
         c.within_int("max_sqp_iterations", self.max_sqp_iterations as u64, 1, 500);
+        c.within_int(
+            "warm_sqp_iterations",
+            self.warm_sqp_iterations as u64,
+            1,
+            500,
+        );
+        c.within("settle_tol", self.settle_tol, 0.0, 0.1);
         c.rule(
             self.time_budget_ms > 0.0 && self.time_budget_ms <= 10000.0,
             "time_budget_ms",
@@ -358,7 +371,7 @@ pub struct PerceptionConfig {
     /// Keep at most this many segments, nearest first. Default 64; [1, 1024].
     pub max_segments: usize,
     /// Close-range smoothing: each range becomes the median of the returns within an arc of
-    /// this length on the surface, m (0: off). Default 0.04; [0, 0.5].
+    /// this length on the surface, m (0: off). Default 0.03; [0, 0.5].
     pub smooth_arc_m: f64,
     /// … counting only returns whose range is within this of its own (same surface), m.
     /// Default 0.1; > 0.
@@ -379,7 +392,7 @@ impl Default for PerceptionConfig {
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
             max_segments: 64,
-            smooth_arc_m: 0.04,
+            smooth_arc_m: 0.03,
             smooth_jump_m: 0.1,
         }
     }

@@ -91,13 +91,19 @@ mod tests {
     }
 
     #[test]
-    fn goal_nodes_weigh_lateral_like_longitudinal() {
+    fn goal_nodes_weigh_both_directions_with_the_goal_weight() {
+        // GIVEN the defaults (goal weight 2.0) THEN at the goal W = 2 I whatever the heading
         let w = TrackingWeights::from(&CostConfig::default());
         let h = w.horizontal(1.0, true);
         assert!(
-            (h[0][0] - 0.53).abs() < 1e-12
-                && h[0][1].abs() < 1e-12
-                && (h[1][1] - 0.53).abs() < 1e-12
+            (h[0][0] - 2.0).abs() < 1e-12 && h[0][1].abs() < 1e-12 && (h[1][1] - 2.0).abs() < 1e-12,
+            "{h:?}"
         );
+        // AND switched off, the goal nodes weigh like any other
+        let plain = TrackingWeights {
+            goal_full_position_weight: false,
+            ..w
+        };
+        assert_eq!(plain.horizontal(1.0, true), plain.horizontal(1.0, false));
     }
 }

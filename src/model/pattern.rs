@@ -30,6 +30,8 @@ macro_rules! union_op {
     ($tr:ident, $f:ident) => {
         impl $tr for Deps {
             type Output = Self;
+            // Any arithmetic combines dependencies: the result depends on both operands.
+            #[allow(clippy::suspicious_arithmetic_impl)]
             fn $f(self, o: Self) -> Self {
                 Self(self.0 | o.0)
             }

@@ -34,6 +34,8 @@ pub struct PlannerInput<'a> {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum PlanStatus {
     Converged,
+    /// The part flown before the next cycle stopped changing; the next cycle refines the rest.
+    Settled,
     MaxIterations,
     TimeBudget,
     /// The QP (or the solve) failed; the previous plan, shifted, is flown.
@@ -51,7 +53,7 @@ impl PlanStatus {
     pub fn is_success(&self) -> bool {
         matches!(
             self,
-            Self::Converged | Self::MaxIterations | Self::TimeBudget
+            Self::Converged | Self::Settled | Self::MaxIterations | Self::TimeBudget
         )
     }
 }
@@ -129,6 +131,11 @@ pub struct Planner {
     /// The nominal solve, kept while a second start runs.
     nominal_x: Vec<State>,
     nominal_u: Vec<Input>,
+    /// An iterate not yet fit to fly (its defect too large when the cap stopped it): the next
+    /// cycle carries on from it rather than from the plan flown meanwhile.
+    carry_x: Vec<State>,
+    carry_u: Vec<Input>,
+    carry: bool,
 }
 
 impl Planner {
@@ -138,7 +145,11 @@ impl Planner {
         let ocp = Ocp::new(&prm, m, &cfg.cost, cfg.safety.clearance_margin_m);
         let settings = SqpSettings {
             max_iterations: m.max_sqp_iterations,
-            rti: m.rti,
+            warm_iterations: m.warm_sqp_iterations,
+            settle_tol: m.settle_tol,
+            // What the follower flies of this plan before the next one replaces it: one
+            // period (a stage) plus the setpoint lead, and the node after.
+            settle_nodes: ((m.dt_s + cfg.link.setpoint_lead_s) / m.dt_s).ceil() as usize + 1,
             stationarity_tol: m.stationarity_tol,
             feasibility_tol: m.feasibility_tol,
             acceptable_feasibility_tol: m.acceptable_feasibility_tol,
@@ -168,6 +179,9 @@ impl Planner {
             escape: m.stall_escape.then(Escape::default),
             nominal_x: vec![[0.0; NX]; n + 1],
             nominal_u: vec![[0.0; NU]; n],
+            carry_x: vec![[0.0; NX]; n + 1],
+            carry_u: vec![[0.0; NU]; n],
+            carry: false,
             ocp,
             sqp,
         }
@@ -222,6 +236,7 @@ impl Planner {
         let deadline = Deadline {
             clock: input.clock,
             at_s: deadline,
+            warm,
         };
         let mut rep = self.sqp.solve(
             &mut self.ocp,
@@ -241,8 +256,14 @@ impl Planner {
             .flatten()
             .chain(self.u.iter().flatten())
             .all(|v| v.is_finite());
+        self.carry = finite && !rep.acceptable && !matches!(rep.status, SqpStatus::QpFailed(_));
+        if self.carry {
+            self.carry_x.copy_from_slice(&self.x);
+            self.carry_u.copy_from_slice(&self.u);
+        }
         let status = match (&rep.status, rep.acceptable && finite) {
             (SqpStatus::Converged, true) => PlanStatus::Converged,
+            (SqpStatus::Settled, true) => PlanStatus::Settled,
             (SqpStatus::MaxIterations, true) => PlanStatus::MaxIterations,
             (SqpStatus::TimeBudget, true) => PlanStatus::TimeBudget,
             (SqpStatus::QpFailed(e), _) => self.fail(warm, &input.state, e.to_string()),
@@ -300,10 +321,24 @@ impl Planner {
         self.nominal_u.copy_from_slice(&self.u);
         escape.shift(&self.stage_refs, &mut self.x);
         self.ocp.bounds.clamp(&mut self.x, &mut self.u);
-        let second = self
-            .sqp
-            .solve(&mut self.ocp, x0, &self.stage_refs, &mut self.x, &mut self.u, deadline);
-        let penalty = self.ocp.clearance.as_ref().map_or(0.0, |c| c.params().penalty);
+        // A second start is a warm solve (one cap) from the shifted plan.
+        let stop = Deadline {
+            warm: true,
+            ..deadline
+        };
+        let second = self.sqp.solve(
+            &mut self.ocp,
+            x0,
+            &self.stage_refs,
+            &mut self.x,
+            &mut self.u,
+            stop,
+        );
+        let penalty = self
+            .ocp
+            .clearance
+            .as_ref()
+            .map_or(0.0, |c| c.params().penalty);
         let score = |r: &SqpReport| r.cost.total() + penalty * r.clearance_slack_m;
         let better = second.acceptable
             && !matches!(second.status, SqpStatus::QpFailed(_))
@@ -338,6 +373,10 @@ impl Planner {
         let shift = ((t_s - self.last_time_s) / self.ocp.dt_s).round();
         let warm = self.have_plan && !self.cold_next && shift >= 0.0 && shift <= n as f64;
         self.cold_next = false;
+        if warm && self.carry {
+            self.x.copy_from_slice(&self.carry_x);
+            self.u.copy_from_slice(&self.carry_u);
+        }
         if warm {
             // Stage k of the new plan is stage k + s of the old one; past the old horizon,
             // hold the last input and integrate the model.
@@ -381,8 +420,9 @@ impl Planner {
         }
         self.hold_plan(x0);
         // The braking plan is not dynamically consistent: warm-starting from it would hand
-        // the SQP large defects, so the next cycle starts cold.
-        self.cold_next = true;
+        // the SQP large defects, so the next cycle carries on from the unfinished iterate, or
+        // else starts cold.
+        self.cold_next = !self.carry;
         let why = if warm {
             format!("{} consecutive failures; last: {error}", self.failures)
         } else {
@@ -424,4 +464,3 @@ impl Planner {
         self.u.fill(hover_input(&self.prm));
     }
 }
-

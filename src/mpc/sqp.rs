@@ -1,36 +1,56 @@
-//! Gauss–Newton SQP over the multiple-shooting OCP (DESIGN.md §8).
+//! Gauss–Newton SQP over the multiple-shooting OCP (paper Section III-B/F; the method is in
+//! docs/ARCHITECTURE.md).
 //!
-//! Each iteration: (1) linearize the dynamics (exact RK4 Jacobians) and the cost (Gauss–Newton
-//! for the least-squares terms, clipped exact obstacle Hessian, Levenberg–Marquardt term);
-//! (2) stop if the KKT residual of the current iterate, measured with the last QP's multipliers,
-//! is within tolerance; (3) solve the QP with Clarabel; (4) globalize with a backtracking line
-//! search on the ℓ1 merit φ(z) = f(z) + ρ‖c(z)‖₁, whose penalty ρ tracks the QP's dynamics
-//! multipliers (ρ ≥ 1.1‖λ‖∞ makes the QP step a descent direction of φ). Input and state
-//! bounds are linear, so every step length in [0, 1] keeps them. With RTI one QP is solved
-//! and its full step taken.
+//! Each iteration: (1) linearize the dynamics (exact RK4 Jacobians), the cost (Gauss–Newton
+//! for the least-squares terms, clipped exact obstacle Hessian, Levenberg–Marquardt term) and
+//! the clearance rows; (2) stop if the KKT residual of the current iterate, measured with the
+//! last QP's multipliers, is within tolerance; (3) solve the QP with Clarabel; (4) globalize
+//! with a backtracking line search on the ℓ1 merit φ(z) = f(z) + ρ‖c(z)‖₁ + ρ_s V(z), whose
+//! penalty ρ tracks the QP's dynamics multipliers (ρ ≥ 1.1‖λ‖∞ makes the QP step a descent
+//! direction of φ) and V is the clearance violation; (5) stop when the step no longer moves the
+//! part of the plan flown before the next cycle. Input and state bounds are linear, so every
+//! step length in [0, 1] keeps them. A warm solve has its own, smaller iteration cap: one or
+//! two QPs a cycle refine a plan that the next cycle's warm start carries on (real-time
+//! iteration).
 
 use super::clearance::Row;
 use super::ocp::{CostSplit, Ocp};
 use super::qp::{u_off, x_off, Qp, QpError, QpShape};
 use super::Clock;
-use crate::model::{Input, Linearization, State, NU, NX};
+use crate::model::{ix, Input, Linearization, State, NU, NX};
 use crate::reference::StageRef;
+
+/// The states whose change decides whether the flown part settled: position, yaw, joint.
+const SETTLE_STATES: [usize; 5] = [ix::PN, ix::PE, ix::PD, ix::YAW, ix::ALPHA];
+
+/// Step lengths tried: 1, 1/2, … 1/128.
+const LINE_SEARCH_TRIES: usize = 8;
 
 /// The largest Levenberg–Marquardt damping the adaptation reaches.
 const MAX_DAMPING: f64 = 10.0;
 
-/// When the SQP must stop: `at_s` on `clock`.
+/// When the SQP must stop: `at_s` on `clock`, or at the iteration cap of a warm solve (from
+/// the previous plan) or of a cold one.
 #[derive(Clone, Copy)]
 pub struct Deadline<'a> {
     pub clock: &'a dyn Clock,
     pub at_s: f64,
+    pub warm: bool,
 }
 
 /// Tunables of the SQP loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SqpSettings {
+    /// Iteration cap of a cold solve.
     pub max_iterations: usize,
-    pub rti: bool,
+    /// Iteration cap of a warm solve (from the previous plan shifted); 1 is a real-time
+    /// iteration scheme.
+    pub warm_iterations: usize,
+    /// The loop also ends when a step moves no position, yaw or joint angle of nodes
+    /// 1 … `settle_nodes` (what is flown before the next plan) by more than this (m, rad) and
+    /// the iterate may be flown; 0: off.
+    pub settle_tol: f64,
+    pub settle_nodes: usize,
     pub stationarity_tol: f64,
     pub feasibility_tol: f64,
     /// An iterate whose largest dynamics defect is below this may be flown when the budget or
@@ -46,6 +66,9 @@ pub struct SqpSettings {
 #[derive(Debug, Clone, PartialEq)]
 pub enum SqpStatus {
     Converged,
+    /// The part of the plan flown before the next cycle stopped changing (see
+    /// [`SqpSettings::settle_tol`]); the rest is refined by the next cycle's warm start.
+    Settled,
     /// The iteration cap, or no step length giving descent, stopped the loop first.
     MaxIterations,
     /// The wall-clock budget stopped the loop.
@@ -167,7 +190,8 @@ impl Sqp {
     }
 
     /// Runs the SQP from the iterate (x, u), which must lie inside the bounds, until the KKT
-    /// tolerances, the iteration cap or the deadline stop it.
+    /// tolerances, the flown part settling, the iteration cap (of a cold or, with `warm`, a
+    /// warm solve) or the deadline stop it.
     pub fn solve(
         &mut self,
         ocp: &mut Ocp,
@@ -177,17 +201,18 @@ impl Sqp {
         u: &mut [Input],
         deadline: Deadline,
     ) -> SqpReport {
-        let (clock, deadline_s) = (deadline.clock, deadline.at_s);
+        let (clock, deadline_s, warm) = (deadline.clock, deadline.at_s, deadline.warm);
         let mut times = PhaseTimes::default();
         let mut qp_iterations = 0;
         let mut iterations = 0;
         let mut stationarity = f64::INFINITY;
         let mut have_duals = false;
-        let max_iter = if self.settings.rti {
-            1
+        let max_iter = if warm {
+            self.settings.warm_iterations
         } else {
-            self.settings.max_iterations.max(1)
-        };
+            self.settings.max_iterations
+        }
+        .max(1);
         let mut last_iter_s: f64 = 0.0;
         // Each solve starts from the configured damping and a fresh penalty: the last cycle's
         // multipliers say nothing about this problem's scale.
@@ -227,23 +252,14 @@ impl Sqp {
             have_duals = true;
             iterations += 1;
             let step = self.line_search(ocp, x0, refs, x, u);
-            if std::env::var("MP_IT").is_ok() {
-                let d = &self.qp.step;
-                let a = step.unwrap_or(0.0);
-                let mut dp: f64 = 0.0;
-                for k in 1..=6 { let o = x_off(k); for i in [0usize,1,2,8,12] { dp = dp.max((a * d[o + i]).abs()); } }
-                let mut dpall: f64 = 0.0;
-                for k in 1..=ocp.n { let o = x_off(k); for i in [0usize,1,2,8,12] { dpall = dpall.max((a * d[o + i]).abs()); } }
-                eprintln!("flown step {dp:.2e} all {dpall:.2e}");
-                eprintln!("it {iterations} step {step:?} stat {stationarity:.2e} feas {feas:.2e} V {:.3e} S {:.3e} lm {:.1e} qpit {} cost {:.5}", ocp.clearance_violation(x), self.qp.slack_sum(), self.lm, self.qp.iterations, ocp.cost(x, u, refs).total());
-            }
             self.adapt_damping(step);
-            let accepted = step.is_some();
             let t3 = clock.now_s();
             times.line_search_s += t3 - t2;
             last_iter_s = t3 - t0;
-            if !accepted {
-                break SqpStatus::MaxIterations;
+            match step {
+                None => break SqpStatus::MaxIterations,
+                Some(a) if self.settled(ocp, x0, x, u, a) => break SqpStatus::Settled,
+                Some(_) => {}
             }
         };
         let (_, feasibility) = ocp.defects(x0, x, u);
@@ -259,6 +275,27 @@ impl Sqp {
             cost: ocp.cost(x, u, refs),
             times,
         }
+    }
+
+    /// Whether the step just taken (length `a`) left the flown part of the plan in place: no
+    /// position, yaw or joint angle of nodes 1 … settle_nodes moved more than settle_tol, and
+    /// the new iterate may be flown (defect and clearance as for a stopped solve).
+    fn settled(&self, ocp: &Ocp, x0: &State, x: &[State], u: &[Input], a: f64) -> bool {
+        let tol = self.settings.settle_tol;
+        if tol <= 0.0 {
+            return false;
+        }
+        let d = &self.qp.step;
+        let moved = (1..=self.settings.settle_nodes.min(ocp.n))
+            .flat_map(|k| SETTLE_STATES.map(|i| (a * d[x_off(k) + i]).abs()))
+            .fold(0.0, f64::max);
+        if moved > tol {
+            return false;
+        }
+        let (_, feas) = ocp.defects(x0, x, u);
+        let clear_gap = ocp.clearance_violation(x) - self.qp.slack_sum();
+        feas <= self.settings.acceptable_feasibility_tol
+            && clear_gap <= self.settings.feasibility_tol
     }
 
     /// Levenberg–Marquardt adaptation, a trust region in effect: a full step relaxes the
@@ -304,11 +341,10 @@ impl Sqp {
         // Round-off allowance: a (near) zero step at a stationary point must be accepted.
         let slack = 1e-12 * (1.0 + phi0.abs());
         let mut alpha = 1.0;
-        let tries = if self.settings.rti { 1 } else { 8 };
-        for _ in 0..tries {
+        for _ in 0..LINE_SEARCH_TRIES {
             self.trial(alpha, x, u);
             let (phi, _) = self.merit(ocp, x0, &self.trial_x, &self.trial_u, refs);
-            if self.settings.rti || phi <= phi0 + 1e-4 * alpha * slope.min(0.0) + slack {
+            if phi <= phi0 + 1e-4 * alpha * slope.min(0.0) + slack {
                 x.copy_from_slice(&self.trial_x);
                 u.copy_from_slice(&self.trial_u);
                 return Some(alpha);

@@ -4,8 +4,8 @@
 use super::cluster::{Dbscan, Labels};
 use super::filter::{valid_points, RangeGate, ScanPoint};
 use super::frames::{BodyToWorld, ScanPose};
-use super::smooth::{smooth_ranges, SmoothParams};
 use super::segments::{SplitParams, Splitter};
+use super::smooth::{smooth_ranges, SmoothParams};
 use super::types::{Scan, Segment};
 use crate::config::{LidarConfig, PerceptionConfig};
 use crate::geom::point_segment_distance;

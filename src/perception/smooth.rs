@@ -5,14 +5,20 @@
 //! wall the noise is then many times the beam spacing and breaks the wall into zig-zag pieces
 //! (with 3 cm noise a folded vehicle's 8 cm each side is lost to phantom segments). Each range
 //! is replaced by the median of the returns whose beams fall within an arc of `arc_m` centred
-//! on it, on the same surface (range within `jump_m` of its own). The window holds many
-//! returns near the sensor and shrinks to the return alone far away, where the fits already
-//! average many points; the median keeps a linear ramp (an oblique wall) unbiased and does not
-//! smear across range jumps.
+//! on it, on the same surface (range within `jump_m` of its own), as many from each side. The
+//! window holds many returns near the sensor and none beyond ~0.6 m (a 3 cm arc over 502
+//! beams), where the fits already average many points; the symmetric median keeps a linear
+//! ramp (an oblique wall) unbiased and a step sharp. On a curved face it shifts the nearest
+//! point back by the sagitta of the window: (arc/2)²/(2R), 1 mm for a 0.1 m pillar.
 
 use super::filter::ScanPoint;
 use super::frames::BodyToWorld;
 use std::f64::consts::TAU;
+
+/// Returns each side a window needs: where the arc holds fewer (far from the sensor, where
+/// one beam spans much of it), a median would only trade a return for its neighbour's at
+/// corners and box ends, and the fits average many points anyway.
+const MIN_PER_SIDE: usize = 2;
 
 /// The smoothing window.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,29 +47,39 @@ pub fn smooth_ranges(
     for i in 0..n {
         let (b0, r0) = (points[i].bearing_rad, ranges[i]);
         let half_rad = 0.5 * p.arc_m / r0;
-        window.clear();
-        window.push(r0);
-        // Walk both ways round the turn (it wraps at 2π) while the beams stay in the arc.
-        for dir in [1isize, -1] {
+        // The same surface's returns within the arc on each side, nearest first; the window
+        // takes as many from each side, so a ramp's median is its centre (a run's end stays).
+        let side = |dir: isize, out: &mut Vec<f64>| {
+            out.clear();
             for step in 1..n {
                 let j = (i as isize + dir * step as isize).rem_euclid(n as isize) as usize;
                 let gap = (points[j].bearing_rad - b0).abs();
-                if gap.min(TAU - gap) > half_rad || j == i {
+                if j == i || gap.min(TAU - gap) > half_rad || (ranges[j] - r0).abs() > p.jump_m {
                     break;
                 }
-                if (ranges[j] - r0).abs() <= p.jump_m {
-                    window.push(ranges[j]);
-                }
+                out.push(ranges[j]);
             }
-        }
-        if window.len() < 3 {
+        };
+        side(1, window);
+        let right = window.len();
+        window.push(r0);
+        let mut left = std::mem::take(window);
+        let mut lside = Vec::new();
+        side(-1, &mut lside);
+        let m = right.min(lside.len());
+        if m < MIN_PER_SIDE {
+            *window = left;
             continue;
         }
-        let mid = window.len() / 2;
-        window.select_nth_unstable_by(mid, f64::total_cmp);
-        let r = window[mid];
+        left.truncate(m);
+        left.push(r0);
+        left.extend_from_slice(&lside[..m]);
+        let mid = left.len() / 2;
+        left.select_nth_unstable_by(mid, f64::total_cmp);
+        let r = left[mid];
         points[i].range_m = r;
         points[i].p_ne_m = tf.point_ne_m(points[i].bearing_rad, r);
+        *window = left;
     }
 }
 
@@ -96,12 +112,17 @@ mod tests {
         let n = 502;
         let mut seed = 11u64;
         let mut noise = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.06
         };
-        let mut r: Vec<f64> = (0..n).map(|i| if i < n / 2 { 0.2 + noise() } else { 3.0 }).collect();
+        let mut r: Vec<f64> = (0..n)
+            .map(|i| if i < n / 2 { 0.2 + noise() } else { 3.0 })
+            .collect();
         r[400] = 3.05;
-        let rms = |v: &[f64]| (v.iter().map(|x| (x - 0.2).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        let rms =
+            |v: &[f64]| (v.iter().map(|x| (x - 0.2).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
         let before = rms(&r[5..n / 2 - 5]);
         let mut pts = ring(&r);
         let tf = BodyToWorld::new(&ScanPose::default(), [0.0; 3]);

@@ -44,6 +44,7 @@ impl StateRecord {
 pub fn status_name(s: &PlanStatus) -> String {
     match s {
         PlanStatus::Converged => "Converged".into(),
+        PlanStatus::Settled => "Settled".into(),
         PlanStatus::MaxIterations => "MaxIterations".into(),
         PlanStatus::TimeBudget => "TimeBudget".into(),
         PlanStatus::QpFailed { error } => format!("QpFailed: {error}"),
