@@ -117,15 +117,20 @@ enum Command {
         #[arg(long)]
         record: Option<PathBuf>,
     },
-    /// Re-run perception and the planner open-loop on a flight record (`sim --record`) and
-    /// report solve times, SQP iterations, statuses, and how segments and plans differ from
-    /// the recorded ones. Exit 0, or 2 on bad input.
+    /// Re-run perception and the planner open-loop on a flight record (`sim --record`), or
+    /// on any MCAP file with a LaserScan channel (a `ros2 bag record` file), and report solve
+    /// times, SQP iterations, statuses, and how segments and plans differ from the recorded
+    /// ones. Exit 0, or 2 on bad input.
     Replay {
         /// The flight record (MCAP).
         log: PathBuf,
         /// Config file (default: the recorded config, else the built-in defaults).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Plan towards this scenario's [reference] waypoints (default: the recorded
+        /// reference, else hold at the first scan's pose).
+        #[arg(long)]
+        reference: Option<PathBuf>,
         /// Write the full report as JSON to this file, or `-` for stdout (the summary then
         /// goes to stderr).
         #[arg(long)]
@@ -318,12 +323,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Replay {
             log,
             config,
+            reference,
             json,
             wall_clock_budget,
         } => {
             cli::replay::run(&cli::replay::ReplayArgs {
                 log: &log,
                 config: config.as_deref(),
+                reference: reference.as_deref(),
                 json: json.as_deref(),
                 budget: if wall_clock_budget {
                     morphoplan::record::replay::Budget::Configured

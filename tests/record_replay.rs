@@ -47,8 +47,7 @@ fn recorded() -> &'static [u8] {
 
 fn log_of(bytes: &[u8]) -> FlightLog {
     let r = RecordReader::from_bytes(bytes.to_vec()).expect("mcap");
-    let truncated = r.truncated();
-    FlightLog::from_records(r, truncated)
+    FlightLog::read(r).expect("a scan channel")
 }
 
 fn replay_with(log: &FlightLog, cfg: &Config) -> ReplayReport {
@@ -80,26 +79,46 @@ fn same_config_reproduces_segments_and_plans() {
         .all(|c| Some(&c.status) == c.recorded_status.as_ref()));
 }
 
+/// Cut points spread over the file by a fixed 64-bit LCG (reproducible "random" offsets).
+fn cuts(len: usize, n: usize) -> Vec<usize> {
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    (0..n)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            8 + (x >> 33) as usize % (len - 8)
+        })
+        .collect()
+}
+
 #[test]
-fn truncated_file_replays_up_to_the_cut() {
+fn a_record_cut_at_random_offsets_replays_up_to_the_cut() {
     let full = recorded();
-    let log = log_of(&full[..full.len() * 3 / 5]);
-    assert!(log.truncated);
-    let n = log.cycles.len();
-    assert!(n > 0 && n < 21, "{n} cycles");
-    let r = replay_with(&log, &recorded_config(&log));
-    assert_eq!(r.summary.cycles, n);
-    assert!(r.summary.truncated);
-    assert!(r.notes[0].contains("cut short"), "{:?}", r.notes);
-    assert!(r.summary.plan_position_diff_max_m < 1e-9);
-    let whole = replay_with(&log_of(full), &recorded_config(&log));
+    let cfg = recorded_config(&log_of(full));
+    let whole = replay_with(&log_of(full), &cfg);
     let same = |c: &CycleReport| (c.status.clone(), c.sqp_iterations, c.segments, c.plan_diff);
-    let cut: Vec<_> = r.cycles.iter().map(same).collect();
-    let first: Vec<_> = whole.cycles[..n].iter().map(same).collect();
-    assert_eq!(
-        cut, first,
-        "the cycles before the cut replay as in the whole file"
-    );
+    for cut in cuts(full.len(), 4)
+        .into_iter()
+        .chain([full.len() * 3 / 5, 100])
+    {
+        let log = log_of(&full[..cut]);
+        assert!(log.truncated, "cut at {cut}");
+        let n = log.cycles.len();
+        assert!(n <= 21, "cut at {cut}: {n} cycles");
+        let wps = log_of(full).waypoints_m.expect("reference");
+        let r = replay(&log, &cfg, &wps, Budget::Infinite, &WallClock::new());
+        assert_eq!(r.summary.cycles, n);
+        assert!(r.summary.truncated);
+        assert!(r.notes[0].contains("cut short"), "{:?}", r.notes);
+        assert!(r.summary.plan_position_diff_max_m < 1e-9);
+        let cut_cycles: Vec<_> = r.cycles.iter().map(same).collect();
+        let first: Vec<_> = whole.cycles[..n].iter().map(same).collect();
+        assert_eq!(
+            cut_cycles, first,
+            "cut at {cut}: the cycles before the cut replay as in the whole file"
+        );
+    }
 }
 
 #[test]

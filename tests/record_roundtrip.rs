@@ -113,11 +113,11 @@ fn write(rec: &mut Recorder, r: &Record) {
     .expect("write");
 }
 
-/// What the reader gives back, without the LaserScan viewer copies.
-fn exact(reader: RecordReader) -> Vec<Record> {
+/// What the reader gives back, without the viewer copies (LaserScans, Foxglove channels).
+fn exact<R: std::io::Read>(reader: &mut RecordReader<R>) -> Vec<Record> {
     reader
         .map(|r| r.expect("well-formed"))
-        .filter(|r| !matches!(r, Record::LaserScan { .. }))
+        .filter(|r| !matches!(r, Record::LaserScan { .. } | Record::Other { .. }))
         .collect()
 }
 
@@ -134,9 +134,9 @@ fn record_file(name: &str) -> PathBuf {
 #[test]
 fn record_then_read_gives_identical_records_and_the_config() {
     let path = record_file("roundtrip.mcap");
-    let reader = RecordReader::open(&path).expect("open");
-    assert!(!reader.truncated());
-    let got = exact(reader);
+    let mut reader = RecordReader::open(&path).expect("open");
+    let got = exact(&mut reader);
+    assert!(!reader.truncated(), "{:?}", reader.stop_reason());
     let Record::Metadata { name, entries } = &got[0] else {
         panic!("metadata first: {:?}", got[0])
     };
@@ -156,24 +156,44 @@ fn record_then_read_gives_identical_records_and_the_config() {
     let _ = std::fs::remove_file(path);
 }
 
+/// A deterministic stream of offsets in [lo, hi) (a 64-bit LCG), so a failure reproduces.
+fn offsets(lo: usize, hi: usize, n: usize) -> Vec<usize> {
+    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut v: Vec<usize> = (0..n)
+        .map(|_| {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            lo + (x >> 33) as usize % (hi - lo)
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
 #[test]
 fn a_file_cut_anywhere_reads_back_up_to_the_cut() {
     let path = record_file("cut.mcap");
     let bytes = std::fs::read(&path).expect("read");
-    let full = exact(RecordReader::from_bytes(bytes.clone()).expect("full"));
+    let full = exact(&mut RecordReader::from_bytes(bytes.clone()).expect("full"));
     let mut previous = 0;
-    for cut in (8..bytes.len()).step_by(997).chain([bytes.len() - 1]) {
-        let reader = RecordReader::from_bytes(bytes[..cut].to_vec()).expect("magic present");
-        assert!(reader.truncated());
-        let part = exact(reader);
+    for cut in offsets(8, bytes.len(), 60)
+        .into_iter()
+        .chain([bytes.len() - 1])
+    {
+        let mut reader = RecordReader::from_bytes(bytes[..cut].to_vec()).expect("magic present");
+        let part = exact(&mut reader);
+        assert!(reader.truncated(), "cut at {cut}");
         assert_eq!(part[..], full[..part.len()], "cut at {cut}");
         assert!(
             part.len() >= previous,
-            "more bytes never give fewer records"
+            "more bytes never give fewer records (cut at {cut})"
         );
         previous = part.len();
     }
-    assert!(previous >= full.len() - 1);
+    assert_eq!(
+        previous,
+        full.len(),
+        "only the closing magic missing: all records"
+    );
     let _ = std::fs::remove_file(path);
 }
 
@@ -185,42 +205,61 @@ fn a_crashed_run_is_readable_up_to_the_last_flush() {
     for r in &records {
         write(&mut rec, r);
     }
-    // No finish: read the file as a crash would leave it (the recorder still holds its buffer).
-    let got = exact(RecordReader::open(&path).expect("open"));
+    // No finish: read the file as a crash would leave it (the recorder still holds its open
+    // chunk in memory).
+    let mut reader = RecordReader::open(&path).expect("open");
+    let got = exact(&mut reader);
+    assert!(reader.truncated());
     std::mem::forget(rec);
-    // Flushes when log time has advanced 0.5 s since the last flush: at 10 Hz at most the
-    // last 0.5 s + one step (6 scans) can still be in the buffer.
+    // The chunk is closed and flushed once log time has advanced 1 s since the last flush:
+    // at 10 Hz at most the last 1 s + one step (11 scans) can still be in memory.
     let on_disk = got
         .iter()
         .filter(|r| matches!(r, Record::Scan { .. }))
         .count();
-    assert!((14..20).contains(&on_disk), "{on_disk} scans on disk");
+    assert!((9..20).contains(&on_disk), "{on_disk} scans on disk");
     assert_eq!(got[1..], records[..got.len() - 1]);
     let _ = std::fs::remove_file(path);
 }
 
-#[test]
-fn independent_mcap_reader_opens_the_record() {
+/// Whether the Python peers are installed; under CI (`CI` set) their absence fails.
+fn python_peers() -> bool {
     let have = Command::new("python3")
         .args(["-c", "import mcap, mcap_ros2"])
         .status()
         .is_ok_and(|s| s.success());
     if !have {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI: python3 with mcap and mcap-ros2-support is required (pip install -r hil/requirements.txt)"
+        );
         eprintln!("note: skipping: python3 with mcap and mcap-ros2-support is not available (pip install -r hil/requirements.txt)");
-        return;
     }
-    let path = record_file("peer.mcap");
+    have
+}
+
+fn peer(args: &[&str]) -> String {
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/mcap_reader.py");
     let out = Command::new("python3")
-        .args([script, path.to_str().expect("utf-8")])
+        .arg(script)
+        .args(args)
         .output()
         .expect("python3");
-    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn independent_mcap_reader_opens_the_record_with_foxglove_schemas() {
+    if !python_peers() {
+        return;
+    }
+    let path = record_file("peer.mcap");
+    let text = peer(&["read", path.to_str().expect("utf-8")]);
     let scans: Vec<&str> = text.lines().filter(|l| l.starts_with("/scan,")).collect();
     assert_eq!(scans.len(), 20);
     // Scan 0 reversed for REP 103: the first LaserScan range is the last clockwise beam.
@@ -230,14 +269,69 @@ fn independent_mcap_reader_opens_the_record() {
     let want = scan(0).ranges_m[501] as f32;
     assert_eq!(first[3].parse::<f32>().expect("range"), want);
     assert_eq!(first[4], "lidar");
+    let count = |prefix: &str| text.lines().filter(|l| l.starts_with(prefix)).count();
+    assert_eq!(count("/morphoplan/plan,"), 20);
+    assert_eq!(count("/foxglove/scan,"), 20);
+    assert_eq!(count("/foxglove/plan,"), 20);
     assert_eq!(
-        text.lines()
-            .filter(|l| l.starts_with("/morphoplan/plan,"))
-            .count(),
-        20
+        count("/foxglove/tf,"),
+        60,
+        "map→ned, ned→body, body→lidar per state"
     );
+    for schema in [
+        "schema,foxglove.LaserScan,jsonschema",
+        "schema,foxglove.SceneUpdate,jsonschema",
+        "schema,foxglove.PosesInFrame,jsonschema",
+        "schema,foxglove.FrameTransform,jsonschema",
+        "schema,sensor_msgs/msg/LaserScan,ros2msg",
+    ] {
+        assert!(
+            text.lines().any(|l| l == schema),
+            "{schema} missing:\n{text}"
+        );
+    }
+    let summary = text
+        .lines()
+        .find(|l| l.starts_with("summary,"))
+        .expect("summary");
+    let f: Vec<usize> = summary[8..]
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(f[0] >= 2, "chunked and indexed: {summary}");
+    assert_eq!(f[2], 12, "{summary}");
     assert!(text.contains("metadata,config,toml"), "{text}");
     let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn a_ros2_bag_written_by_mcap_ros2_support_feeds_the_replay_source() {
+    use morphoplan::lidar::source::LidarSource;
+    if !python_peers() {
+        return;
+    }
+    let path = tmp("ros2_peer.mcap");
+    peer(&["write-ros2", path.to_str().expect("utf-8"), "15"]);
+    let src: LidarSource = format!("replay:{}", path.display())
+        .parse()
+        .expect("source");
+    let mut stream = src
+        .open(&Config::default().lidar, std::time::Instant::now())
+        .expect("open");
+    let mut got = Vec::new();
+    while let Some(s) = stream.next_scan().expect("scan") {
+        got.push(s);
+    }
+    let _ = std::fs::remove_file(path);
+    assert_eq!(got.len(), 15);
+    // The last counter-clockwise beam (range 1.359) is the first clockwise one, at bearing
+    // −(angle_max) = π/180 − π.
+    let s = &got[3];
+    assert_eq!(s.ranges_m.len(), 360);
+    assert_eq!(s.ranges_m[0], f64::from(1.359f32));
+    let want = std::f64::consts::PI / 180.0 - std::f64::consts::PI;
+    assert!((s.angles_rad[0] - want).abs() < 1e-5, "{}", s.angles_rad[0]);
+    assert!((s.stamp_s - 1_700_000_000.3).abs() < 1e-6, "{}", s.stamp_s);
 }
 
 #[test]

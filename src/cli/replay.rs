@@ -1,5 +1,6 @@
-//! `morphoplan replay LOG.mcap [--config FILE] [--json OUT] [--wall-clock-budget]`: perception
-//! and the planner re-run open-loop on a flight record's scans and states
+//! `morphoplan replay LOG.mcap [--config FILE] [--reference SCENARIO.toml] [--json OUT]
+//! [--wall-clock-budget]`: perception and the planner re-run open-loop on a flight record's
+//! (or any LaserScan MCAP's) scans and states
 //! ([`morphoplan::record::replay`]), with a short summary and an optional full JSON report.
 
 use anyhow::{Context, Result};
@@ -7,12 +8,15 @@ use morphoplan::config::Config;
 use morphoplan::mpc::WallClock;
 use morphoplan::record::replay::{self, Budget, ReplayReport};
 use morphoplan::record::{FlightLog, RecordReader};
+use morphoplan::sim::World;
 use std::path::Path;
 
 /// What `replay` was asked for.
 pub struct ReplayArgs<'a> {
     pub log: &'a Path,
     pub config: Option<&'a Path>,
+    /// A scenario whose [reference] waypoints replace the recorded ones.
+    pub reference: Option<&'a Path>,
     pub json: Option<&'a str>,
     pub budget: Budget,
 }
@@ -20,16 +24,14 @@ pub struct ReplayArgs<'a> {
 /// Runs the replay and prints the summary (to stderr when the JSON goes to stdout).
 ///
 /// # Errors
-/// An unreadable or non-MCAP log, a bad config, or a log without a reference path.
+/// An unreadable or non-MCAP log, a log without a LaserScan channel (the error lists the
+/// channels found), a bad config or scenario.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     let name = args.log.display();
     let reader = RecordReader::open(args.log).with_context(|| format!("{name}: cannot replay"))?;
-    let truncated = reader.truncated();
-    let log = FlightLog::from_records(reader, truncated);
+    let mut log = FlightLog::read(reader).with_context(|| format!("{name}: cannot replay"))?;
     let cfg = config(args, &log)?;
-    let waypoints = log.waypoints_m.clone().with_context(|| {
-        format!("{name}: no reference path (`reference` metadata, written by `sim --record`)")
-    })?;
+    let waypoints = waypoints(args, &mut log)?;
     let report = replay::replay(&log, &cfg, &waypoints, args.budget, &WallClock::new());
     let text = summary(&report);
     match args.json {
@@ -45,6 +47,25 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         None => println!("{text}"),
     }
     Ok(())
+}
+
+/// `--reference`, else the recorded reference path, else holding at the first scan's pose.
+fn waypoints(args: &ReplayArgs, log: &mut FlightLog) -> Result<Vec<[f64; 3]>> {
+    if let Some(p) = args.reference {
+        return Ok(World::load(p)?.reference.waypoints_m);
+    }
+    if let Some(w) = &log.waypoints_m {
+        return Ok(w.clone());
+    }
+    let Some(first) = log.cycles.first() else {
+        return Ok(vec![[0.0, 0.0, 0.0]]);
+    };
+    let p = first.state.position_ned_m;
+    log.notes.push(format!(
+        "no reference path in the file (and no --reference): holding at north {:.2}, east {:.2}, altitude {:.2} m",
+        p[0], p[1], -p[2]
+    ));
+    Ok(vec![[p[0], p[1], -p[2]]])
 }
 
 /// `--config`, else the recorded config, else the built-in defaults.

@@ -69,7 +69,7 @@ impl FlightRecorder {
     /// # Errors
     /// When any write failed, during the flight or now.
     pub fn finish(mut self) -> Result<()> {
-        let closed = self.rec.take().map(Recorder::finish).transpose();
+        let closed = self.rec.take().map(|r| r.finish().map(drop)).transpose();
         if let Some(e) = self.error.take().map(Err).unwrap_or(closed).err() {
             return Err(e).with_context(|| {
                 format!("{}: the flight record is incomplete", self.path.display())

@@ -6,7 +6,8 @@
 //!   by default);
 //! * `rplidar-capture:FILE` — raw bytes as read from the serial line, starting with a
 //!   response descriptor (stamps: revolution index / `lidar.rate_hz`);
-//! * `replay:LOG.mcap` — the scans of a flight record ([`crate::record`]);
+//! * `replay:LOG.mcap` — the scans of a flight record, or of any MCAP file with a LaserScan
+//!   channel such as a `ros2 bag record` file ([`crate::record::read_scans`]);
 //! * `csv:SCAN.csv` — header `angle_rad,range_m[,quality]` (one revolution) or
 //!   `revolution,angle_rad,range_m[,quality]` (several, as `lidar-dump` prints them), read by
 //!   [`crate::perception::read_scans_csv`].
@@ -19,7 +20,7 @@ use super::serial::{SerialConfig, SerialLidar};
 use super::{ld19, ld19_serial};
 use crate::config::LidarConfig;
 use crate::perception::{read_scans_csv, Scan};
-use crate::record::{Record, RecordReader};
+use crate::record::{read_scans, RecordReader};
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -174,11 +175,9 @@ impl LidarSource {
                     source,
                 };
                 let reader = RecordReader::open(p).map_err(err)?;
-                let scans = reader.filter_map(|r| match r {
-                    Ok(Record::Scan { scan, .. }) => Some(scan),
-                    _ => None,
-                });
-                Ok(ScanStream::Buffered(scans.collect()))
+                Ok(ScanStream::Buffered(
+                    read_scans(reader).map_err(err)?.into(),
+                ))
             }
         }
     }

@@ -1,11 +1,10 @@
 //! Planner and simulator values ↔ flight-record records, and writing one planner cycle.
 
-use super::types::{PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};
+use super::types::{PlanRecord, SetpointRecord, StateRecord};
 use super::{RecordError, Recorder};
 use crate::link::setpoint::Setpoint;
 use crate::model::{ix, State};
 use crate::mpc::{PlanStatus, PlannerOutput};
-use crate::sim::runner::CycleEvent;
 use std::io::Write;
 
 /// Name of the Metadata record holding the reference path (key [`WAYPOINTS_KEY`]).
@@ -14,7 +13,7 @@ pub const REFERENCE_METADATA: &str = "reference";
 pub const WAYPOINTS_KEY: &str = "waypoints_m";
 
 impl StateRecord {
-    /// The record of state `x` (DESIGN.md §4 layout) at time `t_s`.
+    /// The record of state `x` (the model's 14-state layout) at time `t_s`.
     pub fn from_state(t_s: f64, x: &State) -> Self {
         Self {
             t_s,
@@ -95,33 +94,11 @@ impl<W: Write> Recorder<W> {
     /// plan against the same path.
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_reference(&mut self, waypoints_m: &[[f64; 3]]) -> Result<(), RecordError> {
-        let json = serde_json::to_string(waypoints_m).map_err(|e| RecordError::Malformed {
-            offset: 0,
-            what: e.to_string(),
-        })?;
+        let json =
+            serde_json::to_string(waypoints_m).map_err(|e| RecordError::Encode(e.to_string()))?;
         self.write_metadata(REFERENCE_METADATA, &[(WAYPOINTS_KEY.into(), json)])?;
         self.flush()
-    }
-
-    /// Writes one simulator planner cycle, all at log time `e.t_s`: scan, state, segments,
-    /// the plan (when the planner accepted the input) and the setpoint.
-    ///
-    /// # Errors
-    /// [`RecordError::Io`] on write failure.
-    pub fn write_cycle(&mut self, e: &CycleEvent) -> Result<(), RecordError> {
-        let t = e.t_s;
-        self.write_scan(t, e.scan)?;
-        self.write_state(t, &StateRecord::from_state(t, e.state))?;
-        let segments = SegmentsRecord {
-            t_s: e.scan.stamp_s,
-            segments: e.segments.to_vec(),
-        };
-        self.write_segments(t, &segments)?;
-        if let Ok(o) = e.output {
-            self.write_plan(t, &PlanRecord::from_output(o))?;
-        }
-        self.write_setpoint(t, &SetpointRecord::from_setpoint(t, e.setpoint))
     }
 }

@@ -1,26 +1,40 @@
-//! Reads a flight record back as typed records, in file order. Reads sequentially and
-//! stops at the first incomplete record, so a file cut short by a crash yields everything
-//! before the cut ([`RecordReader::truncated`] tells).
+//! Reads an MCAP file as typed records, in file order, streaming (the `mcap` crate's linear
+//! reader fed from any `Read`): our flight records and any file with a LaserScan channel
+//! (`sensor_msgs/msg/LaserScan` in CDR, as `ros2 bag record` writes it, or
+//! `foxglove.LaserScan` in JSON). Reading stops at the first incomplete or damaged record or
+//! chunk, so a file cut short by a crash yields everything before the cut
+//! ([`RecordReader::truncated`] tells, once the iteration has ended).
 
 use super::cdr;
-use super::mcap::{op, records, Fields, MAGIC};
+use super::foxglove;
 use super::types::{PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};
 use super::{topic, RecordError};
 use crate::perception::Scan;
-use std::collections::HashMap;
+use mcap::records::Record as McapRecord;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufReader, Cursor, Read};
 use std::path::Path;
 
-/// One record of a flight record; `log_time_s` is the monotonic receive time.
+/// Largest record the reader accepts, bytes: a corrupt length is not an allocation request.
+const RECORD_LIMIT: usize = 256 << 20;
+/// Largest single read, bytes.
+const READ_MAX: usize = 1 << 20;
+
+/// One record; `log_time_s` is the log time (monotonic receive time for our records).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Record {
-    /// The exact revolution (`morphoplan_msgs/msg/Scan`).
+    /// The exact revolution (`/morphoplan/scan`, `morphoplan_msgs/msg/Scan`).
     Scan {
         log_time_s: f64,
         scan: Scan,
     },
-    /// The viewer copy (`sensor_msgs/msg/LaserScan`), f32 and evenly spread.
+    /// A LaserScan on `topic` (`sensor_msgs/msg/LaserScan` or `foxglove.LaserScan`) as a
+    /// clockwise scan: evenly spread bearings, f32 precision for the ROS message.
     LaserScan {
         log_time_s: f64,
+        topic: String,
         scan: Scan,
     },
     State {
@@ -43,155 +57,282 @@ pub enum Record {
         name: String,
         entries: Vec<(String, String)>,
     },
-    /// A message on a topic this reader does not know.
+    /// A message on a channel this reader does not decode.
     Other {
         log_time_s: f64,
         topic: String,
     },
 }
 
-/// Iterates the records of one file, held in memory.
-pub struct RecordReader {
-    bytes: Vec<u8>,
-    /// (opcode, content range) of every complete record.
-    index: Vec<(u8, std::ops::Range<usize>)>,
-    next: usize,
-    topics: HashMap<u16, String>,
+/// A channel as declared in the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelInfo {
+    pub topic: String,
+    /// Empty when the channel has no schema.
+    pub schema_name: String,
+    pub message_encoding: String,
+}
+
+impl std::fmt::Display for ChannelInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let schema = if self.schema_name.is_empty() {
+            "no schema"
+        } else {
+            &self.schema_name
+        };
+        write!(f, "{} [{schema}, {}]", self.topic, self.message_encoding)
+    }
+}
+
+/// Schemas and channels seen so far.
+#[derive(Default)]
+struct Tables {
+    schemas: HashMap<u16, String>,
+    channels: BTreeMap<u16, ChannelInfo>,
+}
+
+/// Iterates the records of one MCAP stream.
+pub struct RecordReader<R: Read = BufReader<File>> {
+    src: R,
+    lr: LinearReader,
+    tables: Tables,
     truncated: bool,
+    stopped: Option<String>,
+    done: bool,
 }
 
 impl RecordReader {
-    /// Reads `path`.
+    /// Opens `path`.
     ///
     /// # Errors
     /// [`RecordError::Io`], or [`RecordError::NotMcap`] without the leading magic.
     pub fn open(path: &Path) -> Result<Self, RecordError> {
-        Self::from_bytes(std::fs::read(path).map_err(RecordError::Io)?)
+        Self::new(BufReader::new(File::open(path).map_err(RecordError::Io)?))
     }
+}
 
+impl RecordReader<Cursor<Vec<u8>>> {
+    /// Reads a file held in memory.
+    ///
     /// # Errors
     /// [`RecordError::NotMcap`] without the leading magic.
     pub fn from_bytes(bytes: Vec<u8>) -> Result<Self, RecordError> {
-        if bytes.get(..8) != Some(&MAGIC[..]) {
+        Self::new(Cursor::new(bytes))
+    }
+}
+
+impl<R: Read> RecordReader<R> {
+    /// Checks the magic and starts reading.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`], or [`RecordError::NotMcap`] without the leading magic.
+    pub fn new(mut src: R) -> Result<Self, RecordError> {
+        let mut magic = [0u8; 8];
+        let mut got = 0;
+        while got < magic.len() {
+            match src.read(&mut magic[got..]) {
+                Ok(0) => return Err(RecordError::NotMcap),
+                Ok(n) => got += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(RecordError::Io(e)),
+            }
+        }
+        if magic != mcap::MAGIC {
             return Err(RecordError::NotMcap);
         }
-        let body = &bytes[8..];
-        let base = body.as_ptr() as usize;
-        let mut index = Vec::new();
-        let mut footer = false;
-        for (opcode, content) in records(body) {
-            let start = content.as_ptr() as usize - base + 8;
-            footer |= opcode == op::FOOTER;
-            index.push((opcode, start..start + content.len()));
-        }
-        let closed = footer && bytes.ends_with(&MAGIC) && bytes.len() >= 16;
+        let opts = LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(RECORD_LIMIT);
         Ok(Self {
-            bytes,
-            index,
-            next: 0,
-            topics: HashMap::new(),
-            truncated: !closed,
+            src,
+            lr: LinearReader::new_with_options(opts),
+            tables: Tables::default(),
+            truncated: false,
+            stopped: None,
+            done: false,
         })
     }
 
-    /// The file ended before its Footer (a crash or a copy in progress).
+    /// The stream ended before the file's closing magic (a crash, a copy in progress, or
+    /// damage: [`Self::stop_reason`]). Known once the iteration has returned `None`.
     pub fn truncated(&self) -> bool {
         self.truncated
     }
 
-    fn decode(
-        &mut self,
-        opcode: u8,
-        at: usize,
-        content: &[u8],
-    ) -> Result<Option<Record>, RecordError> {
-        let bad = |what: &str| RecordError::Malformed {
-            offset: at,
-            what: what.to_string(),
-        };
-        let mut f = Fields::new(content);
-        match opcode {
-            op::CHANNEL => {
-                let id = f.u16().ok_or_else(|| bad("channel id"))?;
-                let _schema = f.u16().ok_or_else(|| bad("channel schema"))?;
-                let topic = f.str().ok_or_else(|| bad("channel topic"))?;
-                self.topics.insert(id, topic);
-                Ok(None)
-            }
-            op::METADATA => {
-                let name = f.str().ok_or_else(|| bad("metadata name"))?;
-                let entries = f.map().ok_or_else(|| bad("metadata map"))?;
-                Ok(Some(Record::Metadata { name, entries }))
-            }
-            op::MESSAGE => {
-                let (ch, _seq, log_ns) = (f.u16(), f.u32(), f.u64());
-                let (Some(ch), Some(_), Some(log_ns), Some(_)) = (ch, _seq, log_ns, f.u64()) else {
-                    return Err(bad("message header"));
-                };
-                let topic = self
-                    .topics
-                    .get(&ch)
-                    .cloned()
-                    .ok_or_else(|| bad("message on an undeclared channel"))?;
-                message(&topic, log_ns as f64 * 1e-9, f.rest())
-                    .map(Some)
-                    .map_err(|what| bad(&what))
-            }
-            _ => Ok(None),
+    /// Why reading stopped before the end, when it was not a plain cut.
+    pub fn stop_reason(&self) -> Option<&str> {
+        self.stopped.as_deref()
+    }
+
+    /// The channels declared so far, by id.
+    pub fn channels(&self) -> Vec<ChannelInfo> {
+        self.tables.channels.values().cloned().collect()
+    }
+
+    fn stop(&mut self, e: &mcap::McapError) {
+        self.done = true;
+        self.truncated = true;
+        if !matches!(e, mcap::McapError::UnexpectedEof) {
+            self.stopped = Some(e.to_string());
         }
     }
 }
 
-fn message(topic: &str, log_time_s: f64, data: &[u8]) -> Result<Record, String> {
-    fn json<T: serde::de::DeserializeOwned>(topic: &str, d: &[u8]) -> Result<T, String> {
-        serde_json::from_slice(d).map_err(|e| format!("{topic}: {e}"))
-    }
-    Ok(match topic {
-        topic::SCAN => Record::Scan {
-            log_time_s,
-            scan: cdr::decode_scan(data).ok_or("malformed morphoplan_msgs/msg/Scan")?,
-        },
-        topic::LASER_SCAN => Record::LaserScan {
-            log_time_s,
-            scan: cdr::decode_laser_scan(data).ok_or("malformed LaserScan")?,
-        },
-        topic::STATE => Record::State {
-            log_time_s,
-            state: json(topic, data)?,
-        },
-        topic::SEGMENTS => Record::Segments {
-            log_time_s,
-            segments: json(topic, data)?,
-        },
-        topic::PLAN => Record::Plan {
-            log_time_s,
-            plan: json(topic, data)?,
-        },
-        topic::SETPOINT => Record::Setpoint {
-            log_time_s,
-            setpoint: json(topic, data)?,
-        },
-        other => Record::Other {
-            log_time_s,
-            topic: other.to_string(),
-        },
-    })
-}
-
-impl Iterator for RecordReader {
+impl<R: Read> Iterator for RecordReader<R> {
     type Item = Result<Record, RecordError>;
 
-    /// The next record; a malformed one is an `Err` item and iteration goes on after it.
+    /// The next record; a message that does not decode is an `Err` item and iteration goes
+    /// on after it. The end of the readable data ends the iteration.
     fn next(&mut self) -> Option<Self::Item> {
-        while let Some((opcode, range)) = self.index.get(self.next).cloned() {
-            self.next += 1;
-            let content = self.bytes[range.clone()].to_vec();
-            match self.decode(opcode, range.start, &content) {
-                Ok(Some(r)) => return Some(Ok(r)),
-                Ok(None) => {}
-                Err(e) => return Some(Err(e)),
+        while !self.done {
+            let need = match self.lr.next_event() {
+                None => {
+                    self.done = true;
+                    return None;
+                }
+                Some(Err(e)) => {
+                    self.stop(&e);
+                    return None;
+                }
+                Some(Ok(LinearReadEvent::Record { opcode, data })) => {
+                    match decode(&mut self.tables, opcode, data) {
+                        Ok(None) => continue,
+                        Ok(Some(r)) => return Some(Ok(r)),
+                        Err(e) => return Some(Err(e)),
+                    }
+                }
+                Some(Ok(LinearReadEvent::ReadRequest(n))) => n.clamp(1, READ_MAX),
+            };
+            let buf = self.lr.insert(need);
+            let read = loop {
+                match self.src.read(buf) {
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    r => break r,
+                }
+            };
+            match read {
+                Ok(n) => self.lr.notify_read(n),
+                Err(e) => {
+                    self.done = true;
+                    self.truncated = true;
+                    return Some(Err(RecordError::Io(e)));
+                }
             }
         }
         None
+    }
+}
+
+/// Schema and channel records fill the tables; messages and metadata become records.
+fn decode(t: &mut Tables, opcode: u8, data: &[u8]) -> Result<Option<Record>, RecordError> {
+    let bad = |what: String| RecordError::Malformed { opcode, what };
+    match mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))? {
+        McapRecord::Schema { header, .. } => {
+            t.schemas.insert(header.id, header.name);
+        }
+        McapRecord::Channel(c) => {
+            let schema_name = t.schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            t.channels.insert(
+                c.id,
+                ChannelInfo {
+                    topic: c.topic,
+                    schema_name,
+                    message_encoding: c.message_encoding,
+                },
+            );
+        }
+        McapRecord::Metadata(m) => {
+            return Ok(Some(Record::Metadata {
+                name: m.name,
+                entries: m.metadata.into_iter().collect(),
+            }))
+        }
+        McapRecord::Message { header, data } => {
+            let ch = t.channels.get(&header.channel_id).ok_or_else(|| {
+                bad(format!(
+                    "message on undeclared channel {}",
+                    header.channel_id
+                ))
+            })?;
+            let log_time_s = header.log_time as f64 * 1e-9;
+            return message(ch, log_time_s, &data)
+                .map(Some)
+                .map_err(|what| RecordError::Message {
+                    topic: ch.topic.clone(),
+                    log_time_s,
+                    what,
+                });
+        }
+        _ => {}
+    }
+    Ok(None)
+}
+
+fn message(ch: &ChannelInfo, log_time_s: f64, data: &[u8]) -> Result<Record, String> {
+    fn json<T: serde::de::DeserializeOwned>(d: &[u8]) -> Result<T, String> {
+        serde_json::from_slice(d).map_err(|e| e.to_string())
+    }
+    let topic = ch.topic.clone();
+    let (name, enc) = (ch.schema_name.as_str(), ch.message_encoding.as_str());
+    Ok(match (ch.topic.as_str(), name, enc) {
+        (topic::SCAN, _, "cdr") => Record::Scan {
+            log_time_s,
+            scan: cdr::decode_scan(data).ok_or("malformed morphoplan_msgs/msg/Scan")?,
+        },
+        (_, "sensor_msgs/msg/LaserScan", "cdr") => Record::LaserScan {
+            log_time_s,
+            topic,
+            scan: cdr::decode_laser_scan(data).ok_or("malformed sensor_msgs/msg/LaserScan")?,
+        },
+        (_, "foxglove.LaserScan", "json") => Record::LaserScan {
+            log_time_s,
+            topic,
+            scan: from_foxglove(&json(data)?),
+        },
+        (topic::STATE, _, "json") => Record::State {
+            log_time_s,
+            state: json(data)?,
+        },
+        (topic::SEGMENTS, _, "json") => Record::Segments {
+            log_time_s,
+            segments: json(data)?,
+        },
+        (topic::PLAN, _, "json") => Record::Plan {
+            log_time_s,
+            plan: json(data)?,
+        },
+        (topic::SETPOINT, _, "json") => Record::Setpoint {
+            log_time_s,
+            setpoint: json(data)?,
+        },
+        _ => Record::Other { log_time_s, topic },
+    })
+}
+
+/// A `foxglove.LaserScan` (counter-clockwise about an up z, as ours and ROS's) back into a
+/// clockwise scan; `null` ranges are invalid returns (0).
+fn from_foxglove(ls: &foxglove::LaserScan) -> Scan {
+    let n = ls.ranges.len();
+    let step = if n > 1 {
+        (ls.end_angle - ls.start_angle) / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let quality = (ls.intensities.len() == n && n > 0).then(|| {
+        ls.intensities
+            .iter()
+            .rev()
+            .map(|v| v.clamp(0.0, 255.0) as u8)
+            .collect()
+    });
+    Scan {
+        stamp_s: ls.timestamp.to_s(),
+        angles_rad: (0..n)
+            .rev()
+            .map(|i| -(ls.start_angle + i as f64 * step))
+            .collect(),
+        ranges_m: ls.ranges.iter().rev().map(|r| r.unwrap_or(0.0)).collect(),
+        quality,
     }
 }

@@ -1,45 +1,51 @@
-//! Writes a flight record incrementally: every record goes to the file's buffer as it comes,
-//! and the buffer is flushed whenever log time has advanced by the flush interval, so a run
-//! cut short by a crash reads back up to the last flush.
+//! Writes a flight record on the `mcap` crate: chunked, zstd-compressed, indexed, with a
+//! summary (so `mcap info` and Foxglove seek), and crash-safe: a chunk is assembled in
+//! memory and written whole, and the open chunk is closed and flushed whenever log time has
+//! advanced by the flush interval, so a run cut short by a power loss reads back up to the
+//! last flush ([`super::RecordReader`] stops at the first incomplete chunk).
 
-use super::cdr::{self, LaserScanInfo};
-use super::mcap::{frame, op, Content, MAGIC};
-use super::types::{schema, PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};
-use super::{topic, RecordError};
+use super::channels::{Channel, CycleEncoder, Message};
+use super::types::{PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};
+use super::RecordError;
 use crate::config::Config;
 use crate::perception::Scan;
-use serde::Serialize;
+use crate::sim::runner::CycleEvent;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::write::NoSeek;
+use mcap::{Compression, WriteOptions, Writer};
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-/// Channel ids, one schema each with the same id.
-#[derive(Debug, Clone, Copy)]
-#[repr(u16)]
-enum Ch {
-    LaserScan = 1,
-    Scan = 2,
-    State = 3,
-    Segments = 4,
-    Plan = 5,
-    Setpoint = 6,
+/// How a record is written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecorderOptions {
+    /// zstd-compress the chunks (about a fifth of the size for a simulated flight).
+    pub compress: bool,
+    /// Close the open chunk and flush after this much log time, s: what a crash can lose.
+    pub flush_interval_s: f64,
 }
 
-/// (schema name, schema encoding, message encoding) of a JSON channel.
-#[allow(non_snake_case)]
-const fn JSON(name: &'static str) -> (&'static str, &'static str, &'static str) {
-    (name, "jsonschema", "json")
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self {
+            compress: true,
+            flush_interval_s: 1.0,
+        }
+    }
 }
 
 /// The flight-record writer. Log times are monotonic receive times, s.
 pub struct Recorder<W: Write = BufWriter<File>> {
-    out: W,
-    buf: Vec<u8>,
+    mcap: Option<Writer<NoSeek<W>>>,
+    ids: HashMap<Channel, u16>,
+    enc: CycleEncoder,
     seq: u32,
-    scan_info: LaserScanInfo,
     flush_interval_s: f64,
     last_flush_s: Option<f64>,
-    finished: bool,
+    /// NED down of the last state, m: the altitude segments are drawn at.
+    last_z_m: f64,
 }
 
 impl Recorder {
@@ -49,7 +55,7 @@ impl Recorder {
     /// [`RecordError::Io`] when the file cannot be created or written.
     pub fn create(path: &Path, config: &Config) -> Result<Self, RecordError> {
         let file = File::create(path).map_err(RecordError::Io)?;
-        Self::new(BufWriter::new(file), config)
+        Self::new(BufWriter::new(file), config, RecorderOptions::default())
     }
 }
 
@@ -57,222 +63,163 @@ impl<W: Write> Recorder<W> {
     /// Starts a record on any writer (see [`Recorder::create`]).
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
-    pub fn new(out: W, config: &Config) -> Result<Self, RecordError> {
-        let l = &config.lidar;
-        let mut r = Self {
-            out,
-            buf: Vec::with_capacity(64 * 1024),
-            seq: 0,
-            scan_info: LaserScanInfo {
-                range_min_m: l.range_min_m,
-                range_max_m: l.range_max_m,
-                scan_time_s: 1.0 / l.rate_hz,
-            },
-            flush_interval_s: 0.5,
-            last_flush_s: None,
-            finished: false,
-        };
-        r.buf.extend(MAGIC);
-        let lib = format!("morphoplan {}", env!("CARGO_PKG_VERSION"));
-        frame(
-            &mut r.buf,
-            op::HEADER,
-            &Content::default().str("ros2").str(&lib),
-        );
-        let defs = [
-            (
-                Ch::LaserScan,
-                topic::LASER_SCAN,
-                ("sensor_msgs/msg/LaserScan", "ros2msg", "cdr"),
-                cdr::LASER_SCAN_SCHEMA.to_string(),
-            ),
-            (
-                Ch::Scan,
-                topic::SCAN,
-                ("morphoplan_msgs/msg/Scan", "ros2msg", "cdr"),
-                cdr::SCAN_SCHEMA.to_string(),
-            ),
-            (
-                Ch::State,
-                topic::STATE,
-                JSON("morphoplan.StateRecord"),
-                schema::state(),
-            ),
-            (
-                Ch::Segments,
-                topic::SEGMENTS,
-                JSON("morphoplan.SegmentsRecord"),
-                schema::segments(),
-            ),
-            (
-                Ch::Plan,
-                topic::PLAN,
-                JSON("morphoplan.PlanRecord"),
-                schema::plan(),
-            ),
-            (
-                Ch::Setpoint,
-                topic::SETPOINT,
-                JSON("morphoplan.SetpointRecord"),
-                schema::setpoint(),
-            ),
-        ];
-        for (ch, topic, (name, enc, msg_enc), text) in defs {
-            let id = ch as u16;
-            frame(
-                &mut r.buf,
-                op::SCHEMA,
-                &Content::default()
-                    .u16(id)
-                    .str(name)
-                    .str(enc)
-                    .blob(text.as_bytes()),
-            );
-            frame(
-                &mut r.buf,
-                op::CHANNEL,
-                &Content::default()
-                    .u16(id)
-                    .u16(id)
-                    .str(topic)
-                    .str(msg_enc)
-                    .map(&[]),
-            );
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
+    pub fn new(out: W, config: &Config, opts: RecorderOptions) -> Result<Self, RecordError> {
+        let wo = WriteOptions::new()
+            .profile("ros2")
+            .library(format!("morphoplan {}", env!("CARGO_PKG_VERSION")))
+            .compression(opts.compress.then_some(Compression::Zstd))
+            .compression_level(3)
+            .compression_threads(0)
+            .disable_seeking(true);
+        let mut mcap = wo.create(NoSeek::new(out))?;
+        let mut ids = HashMap::new();
+        for c in Channel::ALL {
+            let d = c.def();
+            let schema =
+                mcap.add_schema(d.schema_name, d.schema_encoding, c.schema().as_bytes())?;
+            let id = mcap.add_channel(schema, d.topic, d.message_encoding, &BTreeMap::new())?;
+            ids.insert(c, id);
         }
-        let toml = toml::to_string(config).map_err(|e| RecordError::Malformed {
-            offset: 0,
-            what: format!("config does not serialize: {e}"),
-        })?;
+        let toml = toml::to_string(config).map_err(|e| RecordError::Encode(e.to_string()))?;
+        let mut r = Self {
+            mcap: Some(mcap),
+            ids,
+            enc: CycleEncoder::new(config),
+            seq: 0,
+            flush_interval_s: opts.flush_interval_s,
+            last_flush_s: None,
+            last_z_m: 0.0,
+        };
         r.write_metadata("config", &[("toml".into(), toml)])?;
         r.flush()?;
         Ok(r)
     }
 
-    fn message(&mut self, ch: Ch, log_time_s: f64, data: &[u8]) -> Result<(), RecordError> {
+    fn writer(&mut self) -> Result<&mut Writer<NoSeek<W>>, RecordError> {
+        self.mcap.as_mut().ok_or(RecordError::Finished)
+    }
+
+    fn write(&mut self, log_time_s: f64, msgs: &[Message]) -> Result<(), RecordError> {
         let ns = (log_time_s.max(0.0) * 1e9).round() as u64;
-        self.seq = self.seq.wrapping_add(1);
-        let c = Content::default()
-            .u16(ch as u16)
-            .u32(self.seq)
-            .u64(ns)
-            .u64(ns)
-            .raw(data);
-        frame(&mut self.buf, op::MESSAGE, &c);
+        for m in msgs {
+            self.seq = self.seq.wrapping_add(1);
+            let header = MessageHeader {
+                channel_id: self.ids[&m.channel],
+                sequence: self.seq,
+                log_time: ns,
+                publish_time: ns,
+            };
+            self.writer()?.write_to_known_channel(&header, &m.data)?;
+        }
         let due = self
             .last_flush_s
             .is_none_or(|t| log_time_s - t >= self.flush_interval_s);
-        if due || self.buf.len() > 1 << 20 {
+        if due {
             self.last_flush_s = Some(log_time_s);
             self.flush()?;
         }
         Ok(())
     }
 
-    fn json<T: Serialize>(&mut self, ch: Ch, log_time_s: f64, v: &T) -> Result<(), RecordError> {
-        let data = serde_json::to_vec(v).map_err(|e| RecordError::Malformed {
-            offset: 0,
-            what: e.to_string(),
-        })?;
-        self.message(ch, log_time_s, &data)
-    }
-
-    /// A revolution, both as `sensor_msgs/msg/LaserScan` (viewers) and exactly.
+    /// A revolution: exact, as `sensor_msgs/msg/LaserScan` and as `foxglove.LaserScan`.
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_scan(&mut self, log_time_s: f64, scan: &Scan) -> Result<(), RecordError> {
-        let ls = cdr::encode_laser_scan(scan, &self.scan_info);
-        self.message(Ch::LaserScan, log_time_s, &ls)?;
-        self.message(Ch::Scan, log_time_s, &cdr::encode_scan(scan))
+        let m = self.enc.scan(scan);
+        self.write(log_time_s, &m)
     }
 
+    /// The state, the frames it places and the footprint at it.
+    ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_state(&mut self, log_time_s: f64, s: &StateRecord) -> Result<(), RecordError> {
-        self.json(Ch::State, log_time_s, s)
+        self.last_z_m = s.position_ned_m[2];
+        let m = self.enc.state(s);
+        self.write(log_time_s, &m)
     }
 
+    /// The segments, drawn at the last state's altitude.
+    ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_segments(
         &mut self,
         log_time_s: f64,
         s: &SegmentsRecord,
     ) -> Result<(), RecordError> {
-        self.json(Ch::Segments, log_time_s, s)
+        let m = self.enc.segments(s, self.last_z_m);
+        self.write(log_time_s, &m)
     }
 
+    /// The plan, its poses and footprints.
+    ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_plan(&mut self, log_time_s: f64, p: &PlanRecord) -> Result<(), RecordError> {
-        self.json(Ch::Plan, log_time_s, p)
+        let m = self.enc.plan(p);
+        self.write(log_time_s, &m)
     }
 
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_setpoint(
         &mut self,
         log_time_s: f64,
         s: &SetpointRecord,
     ) -> Result<(), RecordError> {
-        self.json(Ch::Setpoint, log_time_s, s)
+        let m = [self.enc.setpoint(s)];
+        self.write(log_time_s, &m)
     }
 
-    /// A Metadata record (`name`, string pairs); written in place, so it survives a cut.
+    /// Writes one planner cycle, all at log time `e.t_s` ([`CycleEncoder::cycle`]).
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
+    pub fn write_cycle(&mut self, e: &CycleEvent) -> Result<(), RecordError> {
+        self.last_z_m = e.state[crate::model::ix::PD];
+        let m = self.enc.cycle(e);
+        self.write(e.t_s, &m)
+    }
+
+    /// A Metadata record (`name`, string pairs), outside the chunks, so it survives a cut.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn write_metadata(
         &mut self,
         name: &str,
         entries: &[(String, String)],
     ) -> Result<(), RecordError> {
-        frame(
-            &mut self.buf,
-            op::METADATA,
-            &Content::default().str(name).map(entries),
-        );
-        Ok(())
+        let metadata = Metadata {
+            name: name.into(),
+            metadata: entries.iter().cloned().collect(),
+        };
+        Ok(self.writer()?.write_metadata(&metadata)?)
     }
 
-    /// Pushes everything buffered to the OS.
+    /// Closes the open chunk and pushes everything to the OS.
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
     pub fn flush(&mut self) -> Result<(), RecordError> {
-        self.out.write_all(&self.buf).map_err(RecordError::Io)?;
-        self.buf.clear();
-        self.out.flush().map_err(RecordError::Io)
+        Ok(self.writer()?.flush()?)
     }
 
-    /// Closes the data section (DataEnd, Footer, magic) and flushes.
+    /// Writes the summary (schemas, channels, statistics, chunk and metadata indexes), the
+    /// footer and the closing magic, and flushes.
+    ///
+    /// Returns the writer.
     ///
     /// # Errors
-    /// [`RecordError::Io`] on write failure.
-    pub fn finish(mut self) -> Result<(), RecordError> {
-        self.close()
-    }
-
-    fn close(&mut self) -> Result<(), RecordError> {
-        if self.finished {
-            return Ok(());
-        }
-        self.finished = true;
-        frame(&mut self.buf, op::DATA_END, &Content::default().u32(0));
-        frame(
-            &mut self.buf,
-            op::FOOTER,
-            &Content::default().u64(0).u64(0).u32(0),
-        );
-        self.buf.extend(MAGIC);
-        self.flush()
-    }
-}
-
-impl<W: Write> Drop for Recorder<W> {
-    /// Closes the file properly when the owner forgets to; errors have nowhere to go here.
-    fn drop(&mut self) {
-        let _ = self.close();
+    /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
+    pub fn finish(mut self) -> Result<W, RecordError> {
+        let mut w = self.mcap.take().ok_or(RecordError::Finished)?;
+        w.finish()?;
+        let mut out = w.into_inner().into_inner();
+        out.flush().map_err(RecordError::Io)?;
+        Ok(out)
     }
 }
