@@ -64,6 +64,10 @@ enum Command {
         /// Pace the simulation to wall-clock time.
         #[arg(long)]
         realtime: bool,
+        /// With --all: fly on this many threads (default 1, so solve times are those of one
+        /// flight at a time).
+        #[arg(long, requires = "all", default_value_t = 1)]
+        jobs: usize,
         /// Write a flight record (MCAP: scans, states, segments, plans, setpoints, config and
         /// reference path) for `replay`. One scenario only: rejected with --all. A write error
         /// is reported at once, recording stops, the flight finishes, and the exit is 2.
@@ -139,6 +143,11 @@ enum Command {
         #[arg(long)]
         wall_clock_budget: bool,
     },
+    /// Fly every scenario × setting × seed on all cores and write one CSV row per flight
+    /// (success, contact, clearances, deviation, time to goal, solve p50/p99), with a
+    /// summary table on stdout; `--shard K/N` flies one part, `--merge` joins the parts.
+    /// Exit 0, or 2 on bad input.
+    Sweep(cli::sweep::SweepCmd),
     /// Ray-cast one LiDAR scan of a scenario from a pose, extract its segments, and draw the
     /// obstacle cost J_o over a square grid around the pose (a PNG, optionally a CSV).
     Costmap {
@@ -246,6 +255,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             png,
             realtime,
+            jobs,
             record,
         } => {
             let args = cli::sim::SimArgs {
@@ -256,7 +266,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 quiet: false,
             };
             let ok = match all {
-                Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref())?,
+                Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref(), jobs)?,
                 None => {
                     let out = cli::sim::Outputs {
                         json: json.as_deref(),
@@ -338,6 +348,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     morphoplan::record::replay::Budget::Infinite
                 },
             })?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep(cmd) => {
+            cli::sweep::run(&cmd, &load_config(cmd.config.as_ref())?)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Costmap {

@@ -9,3 +9,6 @@ pub mod segments;
 pub mod sim;
 pub mod sim_record;
 pub mod sitl;
+pub mod sweep;
+pub mod sweep_csv;
+pub mod sweep_plan;

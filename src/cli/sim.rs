@@ -11,7 +11,7 @@ use morphoplan::sim::metrics::Metrics;
 use morphoplan::sim::runner::{self, CycleEvent, SimResult};
 use morphoplan::sim::World;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The scenario flown when none is named (bundled, so a fresh clone can fly it).
 pub const DEFAULT_SCENARIO: &str = include_str!("../../config/scenarios/narrow_window.toml");
@@ -199,36 +199,12 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
     Ok(res.metrics.expect_met)
 }
 
-/// `sim --all DIR`: every scenario of a folder, as a table. Returns whether all passed.
-pub fn run_all(dir: &Path, args: &SimArgs, json: Option<&str>) -> Result<bool> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read folder", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    anyhow::ensure!(
-        !files.is_empty(),
-        "{}: no scenario files (*.toml)",
-        dir.display()
-    );
-    let mut rows = Vec::new();
-    for f in &files {
-        let world = load_world(Some(f))?;
-        eprintln!("flying {} …", world.name);
-        rows.push(
-            fly(
-                &world,
-                &SimArgs {
-                    quiet: true,
-                    config: args.config.clone(),
-                    ..*args
-                },
-                None,
-            )
-            .metrics,
-        );
-    }
+/// `sim --all DIR`: every scenario of a folder on `jobs` threads (the sweep's engine), as a
+/// table. Returns whether all passed.
+pub fn run_all(dir: &Path, args: &SimArgs, json: Option<&str>, jobs: usize) -> Result<bool> {
+    let files = super::sweep_plan::scenario_files(dir)?;
+    eprintln!("flying {} scenarios on {jobs} thread(s) …", files.len());
+    let rows = super::sweep::fly_suite(&files, &args.effective(), jobs)?;
     println!("{}", table(&rows));
     if let Some(j) = json {
         let text = serde_json::to_string_pretty(&rows)?;
