@@ -48,25 +48,16 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), num)
 }
 
-/// The first contact as (t_s, part, obstacle, depth_m), read by name from the metrics' JSON
-/// so the row follows `Metrics` as it grows.
+/// The first contact as (t_s, part, obstacle, depth_m), empty when there was none.
 fn contact(m: &Metrics) -> [String; 4] {
-    let v = serde_json::to_value(m).unwrap_or_default();
-    let c = &v["first_contact"];
-    let f = |k: &str| c[k].as_f64().map_or(String::new(), num);
-    let part = c["part"].as_str().unwrap_or("").to_string();
-    let obstacle = c["obstacle"]
-        .as_u64()
-        .map_or(String::new(), |o| o.to_string());
-    [f("t_s"), part, obstacle, f("depth_m")]
-}
-
-/// The planned-path clearance, when the metrics carry one.
-fn planned_clearance(m: &Metrics) -> String {
-    let v = serde_json::to_value(m).unwrap_or_default();
-    v["min_planned_clearance_m"]
-        .as_f64()
-        .map_or(String::new(), num)
+    m.first_contact.as_ref().map_or(Default::default(), |c| {
+        [
+            num(c.t_s),
+            c.part.clone(),
+            c.obstacle.to_string(),
+            num(c.depth_m),
+        ]
+    })
 }
 
 /// One flight's row.
@@ -86,7 +77,7 @@ pub fn row(f: &Flight, settings: &str, m: &Metrics) -> Vec<String> {
         co,
         cd,
         num(m.min_clearance_m),
-        planned_clearance(m),
+        opt(m.min_planned_clearance_m),
         num(m.mean_deviation_m),
         num(m.max_deviation_m),
         opt(m.time_to_goal_s),
@@ -233,12 +224,21 @@ mod tests {
             scenario: "s".into(),
             min_clearance_m: f64::INFINITY,
             mean_deviation_m: 0.125,
+            first_contact: Some(morphoplan::sim::metrics::Contact {
+                t_s: 4.5,
+                p_ne_m: [1.0, 2.0],
+                obstacle: 2,
+                part: "prop 3".into(),
+                depth_m: 0.01,
+            }),
             ..Metrics::default()
         };
         let r = row(&f, "sim.x=[1,2]", &m);
         assert_eq!(r.len(), HEADER.len());
         assert_eq!((r[0].as_str(), r[2].as_str()), ("3", "9"));
         assert_eq!(r[11], "", "no obstacle: no clearance");
+        assert_eq!(r[7..11], ["4.5", "prop 3", "2", "0.01"]);
+        assert_eq!(r[12], "", "no plan: no planned clearance");
         assert_eq!(r[13], "0.125");
         assert!(to_csv(&[r]).contains(",\"sim.x=[1,2]\","));
     }

@@ -8,6 +8,6 @@ pub mod params;
 pub mod pattern;
 
 pub use discretize::{Discretizer, Linearization};
-pub use pattern::JacobianPattern;
 pub use dynamics::{f, hover_input, hover_state, ix, Input, State, NU, NX};
 pub use params::VehicleParams;
+pub use pattern::JacobianPattern;

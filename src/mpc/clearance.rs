@@ -177,7 +177,11 @@ impl Clearance {
                 let dir = [d[0] / len, d[1] / len];
                 let left = [-dir[1], dir[0]];
                 let side = dot(left, to_vehicle);
-                let n = if side < 0.0 { [-left[0], -left[1]] } else { left };
+                let n = if side < 0.0 {
+                    [-left[0], -left[1]]
+                } else {
+                    left
+                };
                 (dir, n)
             } else {
                 let r = to_vehicle[0].hypot(to_vehicle[1]).max(1e-9);
@@ -224,12 +228,7 @@ impl Clearance {
                 let (h, n) = self.faces[j].signed_distance(g.c[i]);
                 rows[i * per + r] = Some(Row {
                     value: h - need,
-                    grad: [
-                        n[0],
-                        n[1],
-                        dot(n, g.dpsi[i]),
-                        dot(n, g.dalpha[i]),
-                    ],
+                    grad: [n[0], n[1], dot(n, g.dpsi[i]), dot(n, g.dalpha[i])],
                 });
             }
         }
@@ -323,7 +322,7 @@ mod tests {
         c.set_segments(&[wall(0.3)], [0.0, 0.0]);
         let mut x = hover_state([0.0, 0.35, -1.0], 0.0);
         x[ix::ALPHA] = std::f64::consts::FRAC_PI_2; // folded: rotors on body x, at east 0.35
-        // THEN the disc centres are 0.05 m inside the 0.2 m slab behind the face: h = −0.05
+                                                    // THEN the disc centres are 0.05 m inside the 0.2 m slab behind the face: h = −0.05
         assert!((c.min_distance(&x) + 0.05).abs() < 1e-9);
         assert!((c.violation(&x) - 0.16).abs() < 1e-9);
         // AND beyond the wall's end (north 2.3 + 0.228 rotor offset), still behind its line,

@@ -559,11 +559,7 @@ mod tests {
             }
             // A holds exactly: identities, the declared Jacobian entries, one per bound row,
             // five per clearance row (four gradients, one slack) and one per slack bound.
-            let expect = 14 * 4
-                + 3 * pattern.count()
-                + (3 * 10 + 3 * 8)
-                + 3 * rows * 5
-                + slacks;
+            let expect = 14 * 4 + 3 * pattern.count() + (3 * 10 + 3 * 8) + 3 * rows * 5 + slacks;
             assert_eq!(qp.a.nzval.len(), expect);
             assert!(qp.solver.is_some(), "the solver is built at construction");
         }
