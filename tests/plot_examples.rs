@@ -1,12 +1,13 @@
-//! Two synthetic example figures: a cost map between two parallel walls and a top view of a
-//! flight through a narrow window. The ignored test writes them as PNG for a visual check:
+//! Two synthetic example figures: a cost map between two parallel walls and a flight through a
+//! narrow window (top view with a contact, and the panel over time). The ignored test writes
+//! them as PNG and SVG for a visual check:
 //!
-//! `MORPHOPLAN_PLOT_DIR=/tmp cargo test --test plot_examples -- --ignored`
+//! `MORPHOPLAN_PLOT_DIR=/tmp cargo test --release --test plot_examples -- --ignored`
 
 use morphoplan::model::footprint::Footprint;
 use morphoplan::model::VehicleParams;
 use morphoplan::plot::{
-    encode_png, render_costmap, render_top_view, save_png, CostmapPicture, TopView,
+    encode_png, render_rgb, render_svg, save, ContactMark, CostmapPicture, Timeline, TopView,
 };
 use std::f64::consts::{E, FRAC_PI_2};
 
@@ -21,7 +22,7 @@ fn closest(p: [f64; 2], (a, b): ([f64; 2], [f64; 2])) -> [f64; 2] {
     [a[0] + t * d[0], a[1] + t * d[1]]
 }
 
-/// DESIGN.md §6 for two segments: J_o = W_o (1 − (μ² − 1)²) exp(1 − d*²/d0²), W_o = 1/e,
+/// The paper's obstacle cost (Eq. obstacle cost) for two segments: J_o = W_o (1 − (μ² − 1)²) exp(1 − d*²/d0²), W_o = 1/e,
 /// d0 = 0.6 m; with `reduction` false μ ≡ 1 (the standard repulsive cost).
 fn obstacle_cost(p: [f64; 2], reduction: bool) -> f64 {
     let q = WALLS.map(|s| closest(p, s));
@@ -119,8 +120,28 @@ fn top_view() -> TopView {
             (Footprint::at(&prm, w[0], yaw, alpha), alpha)
         })
         .collect();
+    let timeline = Timeline {
+        t_s: (0..=60).map(|k| 0.1 * f64::from(k)).collect(),
+        joint_rad: (0..=60)
+            .map(|k| FRAC_PI_2 * (-(0.1 * f64::from(k) - 3.0).powi(2) / 0.6).exp())
+            .collect(),
+        clearance_m: (0..=60)
+            .map(|k| (0.1 * f64::from(k) - 3.0).abs() * 0.4 - 0.01)
+            .collect(),
+        speed_mps: vec![0.3; 61],
+        solve_ms: (0..=60)
+            .map(|k| (0.1 * f64::from(k), 10.0 + f64::from(k % 7)))
+            .collect(),
+        contact_t_s: Some(3.0),
+    };
     TopView {
         title: "Flight through a 0.33 m window".into(),
+        contact: Some(ContactMark {
+            p_ne_m: [3.0, window_e],
+            label: "prop 1 at 3.0 s, 0.010 m deep".into(),
+        }),
+        timeline: Some(timeline),
+        size_px: [1600, 800],
         obstacles,
         reference_ne_m: vec![[0.0, 0.0], [2.4, window_e], [3.6, window_e], [6.0, 1.2]],
         flown_ne_m: flown,
@@ -133,30 +154,34 @@ fn top_view() -> TopView {
 }
 
 #[test]
-fn examples_render_and_encode() {
-    for img in [render_costmap(&costmap(true)), render_top_view(&top_view())] {
+fn examples_render_as_png_and_svg() {
+    let (c, t) = (costmap(true), top_view());
+    for img in [render_rgb(&c).unwrap(), render_rgb(&t).unwrap()] {
         let png = encode_png(&img).unwrap();
         assert!(png.starts_with(b"\x89PNG") && png.len() > 1000);
     }
+    for svg in [render_svg(&c).unwrap(), render_svg(&t).unwrap()] {
+        assert!(svg.starts_with("<svg"), "{:.80}", svg);
+        assert!(svg.contains("east (m)"), "axis titles are text");
+    }
+    assert!(render_svg(&t).unwrap().contains("solve (ms)"));
 }
 
 #[test]
-#[ignore = "writes PNG files for a visual check; set MORPHOPLAN_PLOT_DIR"]
-fn write_example_pngs() {
+#[ignore = "writes PNG and SVG files for a visual check; set MORPHOPLAN_PLOT_DIR"]
+fn write_example_figures() {
     let dir = std::env::var_os("MORPHOPLAN_PLOT_DIR").map_or_else(std::env::temp_dir, Into::into);
-    save_png(
-        &render_costmap(&costmap(true)),
-        &dir.join("morphoplan_costmap.png"),
-    )
-    .unwrap();
-    save_png(
-        &render_costmap(&costmap(false)),
-        &dir.join("morphoplan_costmap_baseline.png"),
-    )
-    .unwrap();
-    save_png(
-        &render_top_view(&top_view()),
-        &dir.join("morphoplan_top_view.png"),
-    )
-    .unwrap();
+    for ext in ["png", "svg"] {
+        save(
+            &costmap(true),
+            &dir.join(format!("morphoplan_costmap.{ext}")),
+        )
+        .unwrap();
+        save(
+            &costmap(false),
+            &dir.join(format!("morphoplan_costmap_baseline.{ext}")),
+        )
+        .unwrap();
+        save(&top_view(), &dir.join(format!("morphoplan_top_view.{ext}"))).unwrap();
+    }
 }

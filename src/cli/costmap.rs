@@ -8,7 +8,7 @@ use morphoplan::model::footprint::Footprint;
 use morphoplan::model::VehicleParams;
 use morphoplan::perception::{ScanPose, Segment, SegmentExtractor};
 use morphoplan::plot::costmap::segment_ends;
-use morphoplan::plot::{render_costmap, save_png, CostmapPicture};
+use morphoplan::plot::{self, CostmapPicture};
 use morphoplan::sim::{LidarSim, World};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -160,7 +160,7 @@ pub fn run(args: &CostmapArgs, cfg: &Config) -> Result<String> {
         vehicle: Some(Footprint::at(&prm, [pose[0], pose[1]], pose[2], 0.0)),
         ..CostmapPicture::default()
     };
-    save_png(&render_costmap(&pic), args.png)?;
+    plot::save(&pic, args.png)?;
     if let Some(csv) = args.csv {
         std::fs::write(csv, to_csv(&grid, args.resolution_m))
             .with_context(|| format!("{}: cannot write", csv.display()))?;

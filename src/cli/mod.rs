@@ -7,6 +7,7 @@ pub mod replay;
 pub mod run;
 pub mod segments;
 pub mod sim;
+pub mod sim_picture;
 pub mod sim_record;
 pub mod sitl;
 pub mod sweep;

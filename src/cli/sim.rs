@@ -4,8 +4,9 @@
 use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
+use morphoplan::model::VehicleParams;
 use morphoplan::mpc::WallClock;
-use morphoplan::plot::{render_top_view, save_png, TopView};
+use morphoplan::plot::Timeline;
 use morphoplan::record::status_name;
 use morphoplan::sim::metrics::Metrics;
 use morphoplan::sim::runner::{self, CycleEvent, SimResult};
@@ -48,8 +49,14 @@ pub fn load_world(path: Option<&Path>) -> Result<World> {
 }
 
 /// Flies one scenario, printing progress to stderr and recording each cycle into `rec`.
-pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) -> SimResult {
+pub fn fly(
+    world: &World,
+    args: &SimArgs,
+    mut rec: Option<&mut FlightRecorder>,
+) -> (SimResult, Timeline) {
     let cfg = args.effective();
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let mut timeline = Timeline::default();
     let clock = WallClock::new();
     let wall = WallClock::new();
     let mut next_report = 0.0;
@@ -58,6 +65,7 @@ pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) 
         if let Some(r) = rec.as_deref_mut() {
             r.cycle(e);
         }
+        super::sim_picture::sample(&mut timeline, world, &prm, e);
         if args.realtime {
             use morphoplan::mpc::Clock;
             let lag = e.t_s - wall.now_s();
@@ -70,7 +78,8 @@ pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) 
             let _ = writeln!(err, "{}", progress_line(e));
         }
     };
-    runner::run(world, &cfg, &clock, &mut observer)
+    let res = runner::run(world, &cfg, &clock, &mut observer);
+    (res, timeline)
 }
 
 /// One progress line of a planner cycle.
@@ -133,42 +142,6 @@ fn contact_text(c: &morphoplan::sim::metrics::Contact) -> String {
     )
 }
 
-/// The top view of a finished run.
-pub fn picture(world: &World, res: &SimResult, png: &Path) -> Result<()> {
-    let alt = world.start.altitude_m;
-    let view = TopView {
-        title: format!(
-            "{}: {} (reduction factor {})",
-            world.name,
-            if res.metrics.success {
-                "success"
-            } else {
-                "failure"
-            },
-            if res.metrics.crf { "on" } else { "off" }
-        ),
-        obstacles: world
-            .obstacles
-            .iter()
-            .filter_map(|o| o.outline_at(alt))
-            .collect(),
-        reference_ne_m: world
-            .reference
-            .waypoints_m
-            .iter()
-            .map(|w| [w[0], w[1]])
-            .collect(),
-        flown_ne_m: res.trace.path_ne_m.clone(),
-        footprints: res.trace.footprints.clone(),
-        start_ne_m: Some(world.start.position_m),
-        goal_ne_m: Some(world.goal.position_m),
-        goal_tolerance_m: world.goal.tolerance_m,
-        ..TopView::default()
-    };
-    save_png(&render_top_view(&view), png)?;
-    Ok(())
-}
-
 /// Outputs of `sim SCENARIO`.
 pub struct Outputs<'a> {
     pub json: Option<&'a str>,
@@ -191,7 +164,7 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
         "flying {} ({:.0} s limit): {}",
         world.name, world.duration_s, world.description
     );
-    let res = fly(&world, args, rec.as_mut());
+    let (res, timeline) = fly(&world, args, rec.as_mut());
     println!("{}", summary(&res.metrics));
     if let Some(r) = rec {
         r.finish()?;
@@ -205,7 +178,7 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
         }
     }
     if let Some(p) = png {
-        picture(&world, &res, p)?;
+        super::sim_picture::picture(&world, &res, timeline, p)?;
         eprintln!("wrote {}", p.display());
     }
     Ok(res.metrics.expect_met)

@@ -5,8 +5,15 @@
 //! and survives greyscale printing. [`JOINT_ANGLE`] maps the arm joint angle α from blue
 //! (0 rad, unfolded) through violet to red (π/2 rad, folded).
 
-use super::canvas::Rgb;
 use std::f64::consts::FRAC_PI_2;
+
+/// An 8-bit sRGB colour.
+pub type Rgb = [u8; 3];
+
+/// The plotters colour of `c`.
+pub fn rgb(c: Rgb) -> plotters::style::RGBColor {
+    plotters::style::RGBColor(c[0], c[1], c[2])
+}
 
 /// The colour of a missing or non-finite value (a neutral grey no map here contains).
 pub const NO_DATA: Rgb = [200, 200, 200];

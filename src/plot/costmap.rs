@@ -1,17 +1,16 @@
 //! Cost-map figure: a grid of cost values as a heat map on a fixed colour scale, with the
 //! obstacle segments and optionally the vehicle footprint drawn over it (top view, north up).
 
-use super::canvas::{Image, Rgb, BLACK, WHITE};
-use super::colormap::{ColorMap, NO_DATA, VIRIDIS_LIKE};
-use super::figure::{Figure, FigureSpec};
-use super::legend::{ColorBar, LegendEntry, LegendSymbol};
-use super::shape::Shape;
-use super::view::{Bounds, TopViewMap};
+use super::colormap::{rgb, ColorMap, Rgb, NO_DATA, VIRIDIS_LIKE};
+use super::frame::{
+    circle_en, colorbar, en, font, titled, Frame, TopChart, BAR_ROOM_PX, TICK_PX, TITLE_AREA_PX,
+};
+use super::view::Bounds;
+use super::{draw_err, Figure, PlotError};
 use crate::model::footprint::Footprint;
 use crate::perception::Segment;
-
-/// Colour of the arm bars.
-const ARM: Rgb = [45, 45, 45];
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
 /// A cost grid to draw, its scale and what to draw over it.
 ///
@@ -104,110 +103,176 @@ pub fn segment_ends(segments: &[Segment]) -> Vec<([f64; 2], [f64; 2])> {
 /// The colour map cost pictures use.
 pub const COST_MAP: ColorMap = VIRIDIS_LIKE;
 
+/// Colour of the arm bars.
+const ARM: Rgb = [45, 45, 45];
+
 impl CostmapPicture {
-    /// The figure layout [`render_costmap`] uses (so a caller can map world points to the
-    /// pixels of the rendered picture with `Figure::new(&spec).map()`).
-    pub fn figure_spec(&self) -> FigureSpec {
-        FigureSpec {
-            title: self.title.clone(),
-            size_px: self.size_px,
-            bounds: self.view_bounds(),
-            colorbar: Some(ColorBar {
-                map: COST_MAP,
-                range: self.value_range,
-                caption: self.value_label.clone(),
-            }),
-            fill_page: false,
+    /// Where the heat map sits in the area below the title.
+    pub fn frame(&self) -> Frame {
+        let s = self.size_px;
+        let h = s[1].saturating_sub(TITLE_AREA_PX);
+        Frame::place((s[0], h), self.view_bounds(), BAR_ROOM_PX, false)
+    }
+
+    /// The pixel of world point `p_ne_m` on the rendered figure.
+    pub fn pixel_of(&self, p_ne_m: [f64; 2]) -> (i32, i32) {
+        let (x, y) = self.frame().to_px(p_ne_m);
+        (x, y + TITLE_AREA_PX as i32)
+    }
+}
+
+impl Figure for CostmapPicture {
+    fn size_px(&self) -> [u32; 2] {
+        self.size_px
+    }
+
+    /// Heat map on the fixed colour scale with its bar, segments, vehicle and legend.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        root.fill(&WHITE).map_err(draw_err)?;
+        let area = titled(root, &self.title)?;
+        let frame = self.frame();
+        let mut chart = frame.chart(&area)?;
+        self.draw_heat(&mut chart)?;
+        draw_segments(&mut chart, &self.segments)?;
+        if let Some(fp) = &self.vehicle {
+            draw_vehicle(&mut chart, fp)?;
         }
-    }
-}
-
-/// Draw `pic` as a figure: heat map with colour bar, segments, vehicle, legend.
-pub fn render_costmap(pic: &CostmapPicture) -> Image {
-    let spec = pic.figure_spec();
-    let mut fig = Figure::new(&spec);
-    let (map, plot) = (*fig.map(), fig.plot_rect());
-    let img = fig.plot();
-    draw_heat(img, &map, plot, pic);
-    draw_segments(img, &map, &pic.segments);
-    let mut legend = Vec::new();
-    if !pic.segments.is_empty() {
-        legend.push(LegendEntry {
-            label: "segments".into(),
-            symbol: segment_symbol(),
-        });
-    }
-    if let Some(fp) = &pic.vehicle {
-        draw_vehicle(img, &map, fp);
-        legend.push(LegendEntry {
-            label: "vehicle".into(),
-            symbol: LegendSymbol::Ring {
-                color: BLACK,
-                dashed: false,
-            },
-        });
-    }
-    fig.finish(&legend)
-}
-
-/// Colour every pixel of `plot` by the cell under its centre (nearest cell, crisp edges).
-fn draw_heat(img: &mut Image, map: &TopViewMap, plot: super::PxRect, pic: &CostmapPicture) {
-    let (x0, y0) = (plot.x0.round() as i64, plot.y0.round() as i64);
-    let (x1, y1) = (plot.x1.round() as i64, plot.y1.round() as i64);
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let p = map.to_world([x as f64 + 0.5, y as f64 + 0.5]);
-            let c = pic
-                .value_at(p)
-                .map_or(NO_DATA, |v| COST_MAP.map(v, pic.value_range));
-            img.fill_rect_px(x, y, 1, 1, c);
+        if !self.segments.is_empty() || self.vehicle.is_some() {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.9))
+                .border_style(RGBColor(110, 110, 110))
+                .label_font(font(TICK_PX))
+                .draw()
+                .map_err(draw_err)?;
         }
+        colorbar(
+            &area,
+            frame.plot_px,
+            COST_MAP,
+            self.value_range,
+            &self.value_label,
+        )
     }
 }
 
-fn segment_symbol() -> LegendSymbol {
-    LegendSymbol::Line {
-        color: WHITE,
-        width_px: 4.0,
-        dashed: false,
-        casing: Some(BLACK),
+impl CostmapPicture {
+    /// One rectangle per cell (runs of one colour along a row merged), no-data grey around.
+    fn draw_heat<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut TopChart<'a, DB>,
+    ) -> Result<(), PlotError> {
+        let b = chart.x_range();
+        let n = chart.y_range();
+        chart
+            .draw_series([Rectangle::new(
+                [(b.start, n.start), (b.end, n.end)],
+                rgb(NO_DATA).filled(),
+            )])
+            .map_err(draw_err)?;
+        let r = self.resolution_m;
+        if !(r.is_finite() && r > 0.0) || self.nx.checked_mul(self.ny).is_none_or(|c| c > 1 << 24) {
+            return Ok(());
+        }
+        let (e0, n0) = (
+            self.center_ne_m[1] - 0.5 * self.nx as f64 * r,
+            self.center_ne_m[0] - 0.5 * self.ny as f64 * r,
+        );
+        let mut rects = Vec::new();
+        for i in 0..self.ny {
+            let mut j = 0;
+            while j < self.nx {
+                let c = self.cell_color(i, j);
+                let mut k = j + 1;
+                while k < self.nx && self.cell_color(i, k) == c {
+                    k += 1;
+                }
+                let (y0, x0) = (n0 + i as f64 * r, e0 + j as f64 * r);
+                rects.push(Rectangle::new(
+                    [(x0, y0), (e0 + k as f64 * r, y0 + r)],
+                    rgb(c).filled(),
+                ));
+                j = k;
+            }
+        }
+        chart.draw_series(rects).map_err(draw_err)?;
+        Ok(())
+    }
+
+    fn cell_color(&self, i: usize, j: usize) -> Rgb {
+        self.values
+            .get(i * self.nx + j)
+            .filter(|v| !v.is_nan())
+            .map_or(NO_DATA, |v| COST_MAP.map(*v, self.value_range))
     }
 }
 
 /// Segments as white bars with a black casing, readable on any colour of the map.
-fn draw_segments(img: &mut Image, map: &TopViewMap, segments: &[([f64; 2], [f64; 2])]) {
-    let (mut casing, mut core) = (Shape::new(), Shape::new());
-    for (a, b) in segments {
-        let pts = [map.to_px(*a), map.to_px(*b)];
-        casing.polyline(&pts, 7.0);
-        core.polyline(&pts, 4.0);
+fn draw_segments<'a, DB: DrawingBackend + 'a>(
+    chart: &mut TopChart<'a, DB>,
+    segments: &[([f64; 2], [f64; 2])],
+) -> Result<(), PlotError> {
+    if segments.is_empty() {
+        return Ok(());
     }
-    img.fill(&casing, BLACK, 1.0);
-    img.fill(&core, WHITE, 1.0);
+    let line =
+        |(a, b): &([f64; 2], [f64; 2]), s: ShapeStyle| PathElement::new(vec![en(*a), en(*b)], s);
+    let casing = BLACK.stroke_width(7);
+    let core = WHITE.stroke_width(4);
+    chart
+        .draw_series(segments.iter().map(|s| line(s, casing)))
+        .map_err(draw_err)?;
+    chart
+        .draw_series(segments.iter().map(|s| line(s, core)))
+        .map_err(draw_err)?
+        .label("segments")
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (24, 0)], casing)
+                + PathElement::new(vec![(0, 0), (24, 0)], core)
+        });
+    Ok(())
 }
 
 /// The footprint: arm bars, and each prop as a faint white disc ringed in black.
-fn draw_vehicle(img: &mut Image, map: &TopViewMap, fp: &Footprint) {
-    let mut arms = Shape::new();
-    let w = map.len_px(0.025).max(3.0);
-    for [a, b] in fp.arms_m {
-        arms.polyline(&[map.to_px(a), map.to_px(b)], w);
-    }
-    img.fill(&arms, ARM, 1.0);
-    let r = map.len_px(fp.prop_radius_m);
-    let (mut discs, mut rings) = (Shape::new(), Shape::new());
-    for p in fp.rotors_m {
-        discs.disc(map.to_px(p), r);
-        rings.ring(map.to_px(p), r, 2.0);
-    }
-    img.fill(&discs, WHITE, 0.3);
-    img.fill(&rings, BLACK, 1.0);
+fn draw_vehicle<'a, DB: DrawingBackend + 'a>(
+    chart: &mut TopChart<'a, DB>,
+    fp: &Footprint,
+) -> Result<(), PlotError> {
+    let arm = rgb(ARM).stroke_width(4);
+    chart
+        .draw_series(
+            fp.arms_m
+                .iter()
+                .map(|[a, b]| PathElement::new(vec![en(*a), en(*b)], arm)),
+        )
+        .map_err(draw_err)?;
+    chart
+        .draw_series(
+            fp.rotors_m
+                .iter()
+                .map(|p| Polygon::new(circle_en(*p, fp.prop_radius_m), WHITE.mix(0.3).filled())),
+        )
+        .map_err(draw_err)?;
+    let ring = BLACK.stroke_width(2);
+    chart
+        .draw_series(fp.rotors_m.iter().map(|p| {
+            let mut c = circle_en(*p, fp.prop_radius_m);
+            c.push(c[0]);
+            PathElement::new(c, ring)
+        }))
+        .map_err(draw_err)?
+        .label("vehicle")
+        .legend(move |(x, y)| EmptyElement::at((x + 12, y)) + Circle::new((0, 0), 7, ring));
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::VehicleParams;
+    use crate::plot::RgbImage;
 
     /// 4 columns × 2 rows of 0.5 m cells around (10, 20): the cell at row 1 (north), column 3
     /// (east) is high, row 0 column 0 is NaN.
@@ -229,17 +294,20 @@ mod tests {
         }
     }
 
-    fn color_at(img: &Image, pic: &CostmapPicture, p_ne_m: [f64; 2]) -> Option<Rgb> {
-        let spec = pic.figure_spec();
-        let px = Figure::new(&spec).map().to_px(p_ne_m);
-        img.pixel(px[0] as u32, px[1] as u32)
+    fn color_at(img: &RgbImage, pic: &CostmapPicture, p_ne_m: [f64; 2]) -> Option<Rgb> {
+        let (x, y) = pic.pixel_of(p_ne_m);
+        img.pixel(x as u32, y as u32)
+    }
+
+    fn render(pic: &CostmapPicture) -> RgbImage {
+        crate::plot::render_rgb(pic).unwrap()
     }
 
     #[test]
     fn high_cell_is_the_top_colour_and_nan_is_no_data() {
         let pic = picture();
-        let img = render_costmap(&pic);
-        assert_eq!((img.width(), img.height()), (640, 480));
+        let img = render(&pic);
+        assert_eq!((img.width, img.height), (640, 480));
         // Row 1 column 3 centre: north 10 + (1.5 − 1) 0.5 = 10.25, east 20 + (3.5 − 2) 0.5 = 20.75.
         assert_eq!(color_at(&img, &pic, [10.25, 20.75]), Some(COST_MAP.top()));
         assert_eq!(color_at(&img, &pic, [9.75, 19.25]), Some(NO_DATA));
@@ -261,8 +329,8 @@ mod tests {
             0.0,
             0.0,
         ));
-        let img = render_costmap(&pic);
-        assert_eq!(color_at(&img, &pic, [10.1, 20.5]), Some(WHITE));
+        let img = render(&pic);
+        assert_eq!(color_at(&img, &pic, [10.1, 20.5]), Some([255, 255, 255]));
         assert_eq!(color_at(&img, &pic, [10.0, 19.5]), Some(ARM));
     }
 
@@ -278,8 +346,8 @@ mod tests {
 
     #[test]
     fn empty_or_malformed_grids_give_a_valid_figure() {
-        let img = render_costmap(&CostmapPicture::default());
-        assert_eq!((img.width(), img.height()), (900, 760));
+        let img = render(&CostmapPicture::default());
+        assert_eq!((img.width, img.height), (900, 760));
         let bad = CostmapPicture {
             values: vec![1.0],
             nx: usize::MAX,
@@ -290,7 +358,7 @@ mod tests {
             center_ne_m: [f64::NAN, 1e300],
             ..CostmapPicture::default()
         };
-        let img = render_costmap(&bad);
-        assert_eq!(img.width(), 900);
+        let img = render(&bad);
+        assert_eq!(img.width, 900);
     }
 }

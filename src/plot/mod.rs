@@ -1,30 +1,40 @@
-//! The project's pictures as PNG: cost maps and top views of flights (DESIGN.md §2).
+//! The project's figures on `plotters`: cost maps and flights (a top view and a panel over
+//! time), as PNG or SVG by the output file's extension, with an embedded open font (DejaVu
+//! Sans, its licence in `src/plot/fonts/LICENSE-DejaVu.txt`).
 //!
-//! Everything here is pure (it builds an [`Image`] in memory) except [`save_png`], the one
-//! function that writes a file. World content is drawn in the top view of the NED world:
-//! north up, east right, equal aspect ([`view`]).
+//! A figure is data ([`CostmapPicture`], [`TopView`]) plus a pure drawing function
+//! ([`Figure::draw`]) onto any plotters backend; [`save`] is the one function that writes a
+//! file. World content is a top view of the NED world: north up, east right, equal aspect.
 
-pub mod canvas;
 pub mod colormap;
 pub mod costmap;
-pub mod figure;
-pub mod font;
-pub mod legend;
-pub mod shape;
-pub mod trajectory;
+pub mod flight;
+mod fonts;
+pub mod frame;
+mod marks;
+pub mod timeline;
 pub mod view;
 
-pub use canvas::{Image, PxRect, Rgb};
-pub use costmap::{render_costmap, CostmapPicture};
-pub use shape::Shape;
-pub use trajectory::{render_top_view, TopView};
-pub use view::{Bounds, TopViewMap};
+pub use colormap::Rgb;
+pub use costmap::CostmapPicture;
+pub use flight::{ContactMark, TopView};
+pub use timeline::Timeline;
+pub use view::Bounds;
 
+use plotters::coord::Shift;
+use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// Why a picture could not be saved.
+/// Largest side of a figure, px.
+pub const MAX_SIDE_PX: u32 = 8192;
+
+/// Why a figure could not be drawn or saved.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    #[error("drawing failed: {0}")]
+    Draw(String),
+    #[error("{file}: unknown picture format (use .png or .svg)")]
+    Format { file: PathBuf },
     #[error("{file}: cannot encode PNG: {source}")]
     Encode {
         file: PathBuf,
@@ -39,70 +49,166 @@ pub enum PlotError {
     },
 }
 
-/// The PNG (8-bit RGB) bytes of `image`.
+/// A drawing error of any backend, as text.
+pub(crate) fn draw_err<E: std::error::Error + Send + Sync>(
+    e: DrawingAreaErrorKind<E>,
+) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// Something drawable at a fixed size.
+pub trait Figure {
+    /// `[width, height]`, px (clamped to 1 … [`MAX_SIDE_PX`]).
+    fn size_px(&self) -> [u32; 2];
+
+    /// Draws the whole figure on `root` (already the figure's size).
+    ///
+    /// # Errors
+    /// [`PlotError::Draw`] when the backend fails.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
+}
+
+fn clamped(size: [u32; 2]) -> (u32, u32) {
+    (size[0].clamp(1, MAX_SIDE_PX), size[1].clamp(1, MAX_SIDE_PX))
+}
+
+/// An 8-bit RGB picture in memory (rows top to bottom).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbImage {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<u8>,
+}
+
+impl RgbImage {
+    /// The pixel at `(x, y)`, `None` outside.
+    pub fn pixel(&self, x: u32, y: u32) -> Option<Rgb> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        let i = 3 * (y as usize * self.width as usize + x as usize);
+        Some([self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]])
+    }
+}
+
+/// Draws `fig` into a bitmap.
 ///
 /// # Errors
-/// The encoder's error, which for an in-memory buffer does not happen in practice.
-pub fn encode_png(image: &Image) -> Result<Vec<u8>, png::EncodingError> {
+/// [`PlotError::Draw`].
+pub fn render_rgb(fig: &impl Figure) -> Result<RgbImage, PlotError> {
+    fonts::register();
+    let (w, h) = clamped(fig.size_px());
+    let mut pixels = vec![255u8; 3 * w as usize * h as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        fig.draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(RgbImage {
+        width: w,
+        height: h,
+        pixels,
+    })
+}
+
+/// Draws `fig` as SVG text.
+///
+/// # Errors
+/// [`PlotError::Draw`].
+pub fn render_svg(fig: &impl Figure) -> Result<String, PlotError> {
+    fonts::register();
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, clamped(fig.size_px())).into_drawing_area();
+        fig.draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(text)
+}
+
+/// The PNG (8-bit RGB) bytes of `img`.
+///
+/// # Errors
+/// The encoder's error (for an in-memory buffer it does not happen in practice).
+pub fn encode_png(img: &RgbImage) -> Result<Vec<u8>, png::EncodingError> {
     let mut bytes = Vec::new();
-    let mut enc = png::Encoder::new(&mut bytes, image.width(), image.height());
+    let mut enc = png::Encoder::new(&mut bytes, img.width, img.height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     let mut writer = enc.write_header()?;
-    writer.write_image_data(image.pixels())?;
+    writer.write_image_data(&img.pixels)?;
     writer.finish()?;
     Ok(bytes)
 }
 
-/// Write `image` to `path` as a PNG, replacing any existing file.
+/// Writes `fig` to `path`, PNG or SVG by its extension, replacing any existing file.
 ///
 /// # Errors
-/// [`PlotError::Encode`] or [`PlotError::Write`], both naming `path`.
-pub fn save_png(image: &Image, path: &Path) -> Result<(), PlotError> {
+/// [`PlotError::Format`] for another extension, [`PlotError::Encode`] or
+/// [`PlotError::Write`] naming `path`, [`PlotError::Draw`].
+pub fn save(fig: &impl Figure, path: &Path) -> Result<(), PlotError> {
     let file = path.to_path_buf();
-    let bytes = encode_png(image).map_err(|source| PlotError::Encode {
-        file: file.clone(),
-        source,
-    })?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match ext.as_deref() {
+        Some("png") => encode_png(&render_rgb(fig)?).map_err(|source| PlotError::Encode {
+            file: file.clone(),
+            source,
+        })?,
+        Some("svg") => render_svg(fig)?.into_bytes(),
+        _ => return Err(PlotError::Format { file }),
+    };
     std::fs::write(path, bytes).map_err(|source| PlotError::Write { file, source })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::io::Cursor;
+
+    struct Square;
+
+    impl Figure for Square {
+        fn size_px(&self) -> [u32; 2] {
+            [7, 3]
+        }
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+            root.fill(&RGBColor(10, 20, 30)).map_err(draw_err)?;
+            root.draw(&Rectangle::new(
+                [(2, 1), (4, 2)],
+                RGBColor(200, 100, 0).filled(),
+            ))
+            .map_err(draw_err)
+        }
+    }
 
     #[test]
-    fn png_round_trips_through_the_decoder() {
-        // GIVEN a 7 × 3 image with a known pixel pattern
-        let mut img = Image::new(7, 3, [10, 20, 30]);
-        img.fill_rect_px(2, 1, 3, 1, [200, 100, 0]);
-        let path = std::env::temp_dir().join(format!(
-            "morphoplan-plot-roundtrip-{}-{:?}.png",
-            std::process::id(),
-            std::thread::current().id()
-        ));
-        // WHEN saved and decoded again
-        save_png(&img, &path).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
-        std::fs::remove_file(&path).unwrap();
-        let mut reader = png::Decoder::new(Cursor::new(bytes)).read_info().unwrap();
+    fn png_round_trips_through_the_decoder_and_svg_is_svg() {
+        let img = render_rgb(&Square).unwrap();
+        assert_eq!(img.pixel(0, 0), Some([10, 20, 30]));
+        assert_eq!(img.pixel(3, 1), Some([200, 100, 0]));
+        let bytes = encode_png(&img).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        // THEN size, colour type and every byte match
         assert_eq!((info.width, info.height), (7, 3));
-        assert_eq!(info.color_type, png::ColorType::Rgb);
-        assert_eq!(&buf[..info.buffer_size()], img.pixels());
+        assert_eq!(&buf[..info.buffer_size()], &img.pixels[..]);
+        assert!(render_svg(&Square).unwrap().starts_with("<svg"));
     }
 
     #[test]
     fn save_errors_name_the_file() {
-        let img = Image::new(2, 2, [0, 0, 0]);
-        let path = Path::new("/nonexistent-dir-for-morphoplan/x.png");
-        let e = save_png(&img, path).unwrap_err().to_string();
+        let e = save(&Square, Path::new("/nonexistent-dir-for-morphoplan/x.png"))
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("/nonexistent-dir-for-morphoplan/x.png: cannot write"),
             "{e}"
         );
+        let e = save(&Square, Path::new("x.gif")).unwrap_err().to_string();
+        assert!(e.contains("x.gif") && e.contains(".svg"), "{e}");
     }
 }
