@@ -23,7 +23,7 @@ fn scan(k: usize) -> Scan {
         ranges_m: (0..n)
             .map(|i| 1.0 + ((i + k) as f64 * 0.37).sin() * 0.3)
             .collect(),
-        quality: if k % 2 == 0 {
+        quality: if k.is_multiple_of(2) {
             Some((0..n).map(|i| (i % 64) as u8).collect())
         } else {
             None

@@ -22,7 +22,7 @@ impl Writer {
         Self(ENCAPSULATION_LE.to_vec())
     }
     fn align(&mut self, n: usize) {
-        while (self.0.len() - 4) % n != 0 {
+        while !(self.0.len() - 4).is_multiple_of(n) {
             self.0.push(0);
         }
     }
