@@ -58,7 +58,9 @@ enum Command {
         /// Write the metrics as JSON to this file, or `-` for stdout.
         #[arg(long)]
         json: Option<String>,
-        /// Draw a top view (obstacles, reference, flown path, swept footprint) to this PNG.
+        /// Draw the flight figure to this file, PNG or SVG by its extension: the top view
+        /// (obstacles, reference, flown path, swept footprint, first contact) and joint angle,
+        /// clearance, speed and solve time over time.
         #[arg(long)]
         png: Option<PathBuf>,
         /// Pace the simulation to wall-clock time.
@@ -165,7 +167,7 @@ enum Command {
         /// Grid cell size, m.
         #[arg(long, default_value_t = 0.02)]
         resolution: f64,
-        /// The picture to write.
+        /// The picture to write, PNG or SVG by its extension.
         #[arg(long)]
         png: PathBuf,
         /// Also write the grid as CSV `north_m,east_m,cost,mu,d_star_m`.

@@ -198,6 +198,27 @@ fn a_file_cut_anywhere_reads_back_up_to_the_cut() {
 }
 
 #[test]
+fn a_damaged_chunk_ends_the_readable_data_without_a_panic() {
+    let path = record_file("damaged.mcap");
+    let mut bytes = std::fs::read(&path).expect("read");
+    let _ = std::fs::remove_file(path);
+    let full = exact(&mut RecordReader::from_bytes(bytes.clone()).expect("full"));
+    // Flip a byte in the middle of the data section (inside a compressed chunk).
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x5a;
+    let mut reader = RecordReader::from_bytes(bytes).expect("magic");
+    let part: Vec<Record> = reader
+        .by_ref()
+        .filter_map(Result::ok)
+        .filter(|r| !matches!(r, Record::LaserScan { .. } | Record::Other { .. }))
+        .collect();
+    assert!(reader.truncated(), "the damage stops the reading");
+    assert!(reader.stop_reason().is_some(), "and says why");
+    assert!(part.len() < full.len());
+    assert_eq!(part[..], full[..part.len()], "what was read is undamaged");
+}
+
+#[test]
 fn a_crashed_run_is_readable_up_to_the_last_flush() {
     let path = tmp("crash.mcap");
     let mut rec = Recorder::create(&path, &Config::default()).expect("create");

@@ -142,7 +142,9 @@ impl<R: Read> RecordReader<R> {
         }
         let opts = LinearReaderOptions::default()
             .with_skip_start_magic(true)
-            .with_validate_chunk_crcs(true)
+            // A chunk's records come out only once its CRC checks: a damaged chunk ends the
+            // readable data instead of yielding damaged records.
+            .with_prevalidate_chunk_crcs(true)
             .with_record_length_limit(RECORD_LIMIT);
         Ok(Self {
             src,

@@ -3,7 +3,7 @@
 use crate::perception::Segment;
 use serde::{Deserialize, Serialize};
 
-/// Vehicle state x (DESIGN.md §4) as the planner received it.
+/// Vehicle state x (the model's 14 states, the paper's Section III-A) as the planner received it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StateRecord {
     /// State time (monotonic, s).
