@@ -1,5 +1,9 @@
 //! Flight records: write → read gives the same records; a file cut anywhere reads back up to
-//! the cut; an independent reader (PyPI `mcap`, `mcap-ros2-support`) opens the file.
+//! the cut; an independent reader (PyPI `mcap`, `mcap-ros2-support`) opens the file (skipped
+//! with a note when missing, failing instead when `CI` is set).
+
+#[path = "common/peer.rs"]
+mod peer;
 
 use morphoplan::config::Config;
 use morphoplan::perception::{Scan, Segment};
@@ -243,18 +247,14 @@ fn a_crashed_run_is_readable_up_to_the_last_flush() {
     let _ = std::fs::remove_file(path);
 }
 
-/// Whether the Python peers are installed; under CI (`CI` set) their absence fails.
+/// Whether the Python peers are installed; under CI their absence fails ([`peer::missing`]).
 fn python_peers() -> bool {
     let have = Command::new("python3")
         .args(["-c", "import mcap, mcap_ros2"])
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI: python3 with mcap and mcap-ros2-support is required (pip install -r hil/requirements.txt)"
-        );
-        eprintln!("note: skipping: python3 with mcap and mcap-ros2-support is not available (pip install -r hil/requirements.txt)");
+        peer::missing("python3 with mcap and mcap-ros2-support");
     }
     have
 }
