@@ -58,12 +58,18 @@ enum Command {
         /// Write the metrics as JSON to this file, or `-` for stdout.
         #[arg(long)]
         json: Option<String>,
-        /// Draw a top view (obstacles, reference, flown path, swept footprint) to this PNG.
+        /// Draw the flight figure to this file, PNG or SVG by its extension: the top view
+        /// (obstacles, reference, flown path, swept footprint, first contact) and joint angle,
+        /// clearance, speed and solve time over time.
         #[arg(long)]
         png: Option<PathBuf>,
         /// Pace the simulation to wall-clock time.
         #[arg(long)]
         realtime: bool,
+        /// With --all: fly on this many threads (default 1, so solve times are those of one
+        /// flight at a time).
+        #[arg(long, requires = "all", default_value_t = 1)]
+        jobs: usize,
         /// Write a flight record (MCAP: scans, states, segments, plans, setpoints, config and
         /// reference path) for `replay`. One scenario only: rejected with --all. A write error
         /// is reported at once, recording stops, the flight finishes, and the exit is 2.
@@ -117,15 +123,20 @@ enum Command {
         #[arg(long)]
         record: Option<PathBuf>,
     },
-    /// Re-run perception and the planner open-loop on a flight record (`sim --record`) and
-    /// report solve times, SQP iterations, statuses, and how segments and plans differ from
-    /// the recorded ones. Exit 0, or 2 on bad input.
+    /// Re-run perception and the planner open-loop on a flight record (`sim --record`), or
+    /// on any MCAP file with a LaserScan channel (a `ros2 bag record` file), and report solve
+    /// times, SQP iterations, statuses, and how segments and plans differ from the recorded
+    /// ones. Exit 0, or 2 on bad input.
     Replay {
         /// The flight record (MCAP).
         log: PathBuf,
         /// Config file (default: the recorded config, else the built-in defaults).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Plan towards this scenario's [reference] waypoints (default: the recorded
+        /// reference, else hold at the first scan's pose).
+        #[arg(long)]
+        reference: Option<PathBuf>,
         /// Write the full report as JSON to this file, or `-` for stdout (the summary then
         /// goes to stderr).
         #[arg(long)]
@@ -134,6 +145,11 @@ enum Command {
         #[arg(long)]
         wall_clock_budget: bool,
     },
+    /// Fly every scenario × setting × seed on all cores and write one CSV row per flight
+    /// (success, contact, clearances, deviation, time to goal, solve p50/p99), with a
+    /// summary table on stdout; `--shard K/N` flies one part, `--merge` joins the parts.
+    /// Exit 0, or 2 on bad input.
+    Sweep(cli::sweep::SweepCmd),
     /// Ray-cast one LiDAR scan of a scenario from a pose, extract its segments, and draw the
     /// obstacle cost J_o over a square grid around the pose (a PNG, optionally a CSV).
     Costmap {
@@ -151,7 +167,7 @@ enum Command {
         /// Grid cell size, m.
         #[arg(long, default_value_t = 0.02)]
         resolution: f64,
-        /// The picture to write.
+        /// The picture to write, PNG or SVG by its extension.
         #[arg(long)]
         png: PathBuf,
         /// Also write the grid as CSV `north_m,east_m,cost,mu,d_star_m`.
@@ -241,6 +257,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             png,
             realtime,
+            jobs,
             record,
         } => {
             let args = cli::sim::SimArgs {
@@ -251,7 +268,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 quiet: false,
             };
             let ok = match all {
-                Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref())?,
+                Some(dir) => cli::sim::run_all(&dir, &args, json.as_deref(), jobs)?,
                 None => {
                     let out = cli::sim::Outputs {
                         json: json.as_deref(),
@@ -318,12 +335,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Replay {
             log,
             config,
+            reference,
             json,
             wall_clock_budget,
         } => {
             cli::replay::run(&cli::replay::ReplayArgs {
                 log: &log,
                 config: config.as_deref(),
+                reference: reference.as_deref(),
                 json: json.as_deref(),
                 budget: if wall_clock_budget {
                     morphoplan::record::replay::Budget::Configured
@@ -331,6 +350,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     morphoplan::record::replay::Budget::Infinite
                 },
             })?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep(cmd) => {
+            cli::sweep::run(&cmd, &load_config(cmd.config.as_ref())?)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Costmap {
