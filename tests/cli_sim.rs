@@ -153,7 +153,10 @@ fn met_expectations_exit_0_with_the_json_metrics() {
     // be from a wall 2 m away (within the same deviation).
     assert!(m["first_contact"].is_null(), "{m}");
     let planned = f(&m, "min_planned_clearance_m");
-    assert!(planned > 1.5 && planned < 2.0, "planned clearance {planned}");
+    assert!(
+        planned > 1.5 && planned < 2.0,
+        "planned clearance {planned}"
+    );
     assert!(f(&m, "max_joint_angle_rad") < 0.05);
     let pl = &m["planner"];
     let cycles = pl["cycles"].as_u64().unwrap();

@@ -26,8 +26,12 @@ impl Clock for FakeClock {
 fn config(n: usize) -> Config {
     let mut cfg = Config::default();
     cfg.mpc.horizon_steps = n;
+    // Never binding: these tests judge solutions, not speed (the caps, the settling rule and
+    // the budget of the defaults are judged by the closed-loop suite).
     cfg.mpc.max_sqp_iterations = 50;
-    cfg.mpc.time_budget_ms = 10_000.0; // never binding: these tests judge solutions, not speed
+    cfg.mpc.warm_sqp_iterations = 50;
+    cfg.mpc.settle_tol = 0.0;
+    cfg.mpc.time_budget_ms = 10_000.0;
     cfg
 }
 

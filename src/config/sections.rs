@@ -123,7 +123,8 @@ pub struct MpcConfig {
     /// Default 60; (0, 10000].
     pub time_budget_ms: f64,
     /// SQP iteration cap of a warm cycle (from the previous plan shifted); the cold cap is
-    /// `max_sqp_iterations`. 1 is a real-time iteration scheme. Default 2; [1, 500].
+    /// `max_sqp_iterations`. 1 is a real-time iteration scheme. Default 4; [1, 500]. With 2,
+    /// 2 of 13 random forests ended in a pillar through cascades of unfinished cycles.
     pub warm_sqp_iterations: usize,
     /// A cycle also ends when a step moves no position, yaw or joint angle of the nodes flown
     /// before the next plan by more than this (m, rad) and the plan may be flown; 0: off.
@@ -136,6 +137,9 @@ pub struct MpcConfig {
     /// A stopped (budget or cap) iterate is flown only if its largest dynamics defect is below
     /// this. Default 1e-2; ≥ feasibility_tol.
     pub acceptable_feasibility_tol: f64,
+    /// … and only if no node lies deeper inside the clearance margin than the measured state
+    /// plus this, m. Default 0.01; [0, 0.5].
+    pub acceptable_clearance_violation_m: f64,
     /// Levenberg–Marquardt term added to the QP Hessian's diagonal. Default 1e-4; [0, 1].
     pub levenberg_marquardt: f64,
     /// Roll and pitch bound on x_1 … x_N, degrees (the follower clamps tilt at 30). Default
@@ -172,11 +176,12 @@ impl Default for MpcConfig {
             rk4_substeps: 1,
             max_sqp_iterations: 20,
             time_budget_ms: 60.0,
-            warm_sqp_iterations: 2,
+            warm_sqp_iterations: 4,
             settle_tol: 1e-3,
             stationarity_tol: 1e-3,
             feasibility_tol: 1e-4,
             acceptable_feasibility_tol: 1e-2,
+            acceptable_clearance_violation_m: 0.01,
             levenberg_marquardt: 1e-4,
             tilt_max_deg: 30.0,
             qp_max_iterations: 50,
@@ -223,6 +228,12 @@ impl MpcConfig {
             "acceptable_feasibility_tol",
             self.acceptable_feasibility_tol,
             "must be >= mpc.feasibility_tol",
+        );
+        c.within(
+            "acceptable_clearance_violation_m",
+            self.acceptable_clearance_violation_m,
+            0.0,
+            0.5,
         );
         c.within("levenberg_marquardt", self.levenberg_marquardt, 0.0, 1.0);
         c.rule(

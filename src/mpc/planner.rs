@@ -114,8 +114,9 @@ pub struct Planner {
     stage_refs: Vec<StageRef>,
     x: Vec<State>,
     u: Vec<Input>,
-    guess_x: Vec<State>,
-    guess_u: Vec<Input>,
+    /// The plan flown last cycle, shifted to this one: what a failed cycle flies.
+    prev_x: Vec<State>,
+    prev_u: Vec<Input>,
     have_plan: bool,
     cold_next: bool,
     last_time_s: f64,
@@ -153,6 +154,7 @@ impl Planner {
             stationarity_tol: m.stationarity_tol,
             feasibility_tol: m.feasibility_tol,
             acceptable_feasibility_tol: m.acceptable_feasibility_tol,
+            acceptable_clearance_violation_m: m.acceptable_clearance_violation_m,
             levenberg: m.levenberg_marquardt,
             qp_max_iterations: m.qp_max_iterations,
             qp_tolerance: m.qp_tolerance,
@@ -164,8 +166,8 @@ impl Planner {
             stage_refs: Vec::with_capacity(n + 1),
             x: vec![[0.0; NX]; n + 1],
             u: vec![[0.0; NU]; n],
-            guess_x: vec![[0.0; NX]; n + 1],
-            guess_u: vec![[0.0; NU]; n],
+            prev_x: vec![[0.0; NX]; n + 1],
+            prev_u: vec![[0.0; NU]; n],
             have_plan: false,
             cold_next: false,
             last_time_s: 0.0,
@@ -214,8 +216,6 @@ impl Planner {
         }
         self.update_path(input.reference)?;
         let warm = self.warm_start(&input.state, input.time_s);
-        self.guess_x.copy_from_slice(&self.x);
-        self.guess_u.copy_from_slice(&self.u);
         let path = &self.path.as_ref().expect("set by update_path").1;
         let guess = warm.then_some(&self.x[..]);
         let cycle = Cycle {
@@ -270,7 +270,10 @@ impl Planner {
             (s, _) => self.fail(
                 warm,
                 &input.state,
-                format!("{s:?} with dynamics defect {:.2e}", rep.feasibility),
+                format!(
+                    "{s:?} with dynamics defect {:.2e}, {:.3} m inside the clearance margin",
+                    rep.feasibility, rep.clearance_slack_m
+                ),
             ),
         };
         if status.is_success() {
@@ -373,22 +376,16 @@ impl Planner {
         let shift = ((t_s - self.last_time_s) / self.ocp.dt_s).round();
         let warm = self.have_plan && !self.cold_next && shift >= 0.0 && shift <= n as f64;
         self.cold_next = false;
-        if warm && self.carry {
-            self.x.copy_from_slice(&self.carry_x);
-            self.u.copy_from_slice(&self.carry_u);
-        }
         if warm {
-            // Stage k of the new plan is stage k + s of the old one; past the old horizon,
-            // hold the last input and integrate the model.
             let s = shift as usize;
-            let last_u = self.u[n - 1];
-            self.x.rotate_left(s);
-            self.u.rotate_left(s % n);
-            for k in (n - s.min(n))..n {
-                self.u[k] = last_u;
-            }
-            for k in (n + 1 - s)..=n {
-                self.x[k] = self.ocp.disc.step(&self.x[k - 1], &last_u);
+            shift_plan(&mut self.x, &mut self.u, s, &self.ocp.disc);
+            self.prev_x.copy_from_slice(&self.x);
+            self.prev_u.copy_from_slice(&self.u);
+            self.prev_x[0] = *x0;
+            if self.carry {
+                self.x.copy_from_slice(&self.carry_x);
+                self.u.copy_from_slice(&self.carry_u);
+                shift_plan(&mut self.x, &mut self.u, s, &self.ocp.disc);
             }
         } else {
             self.x.fill(*x0);
@@ -413,9 +410,17 @@ impl Planner {
     fn fail(&mut self, warm: bool, x0: &State, error: String) -> PlanStatus {
         self.failed_qp = Some(self.sqp.qp.data());
         self.failures += 1;
-        if warm && self.failures < self.fallback_after {
-            self.x.copy_from_slice(&self.guess_x);
-            self.u.copy_from_slice(&self.guess_u);
+        // The previous plan is flown again only while the part of it that can still be flown
+        // before the braking plan takes over (K cycles and the setpoint lead) stays clear of
+        // what this cycle's scan shows; a plan the new segments cut through is not flown.
+        let reach = (self.sqp.settings.settle_nodes + self.fallback_after).min(self.ocp.n);
+        let prev_clear = warm
+            && self
+                .sqp
+                .clearance_acceptable(&self.ocp, x0, &self.prev_x[..=reach]);
+        if warm && prev_clear && self.failures < self.fallback_after {
+            self.x.copy_from_slice(&self.prev_x);
+            self.u.copy_from_slice(&self.prev_u);
             return PlanStatus::QpFailed { error };
         }
         self.hold_plan(x0);
@@ -423,10 +428,12 @@ impl Planner {
         // the SQP large defects, so the next cycle carries on from the unfinished iterate, or
         // else starts cold.
         self.cold_next = !self.carry;
-        let why = if warm {
-            format!("{} consecutive failures; last: {error}", self.failures)
-        } else {
+        let why = if !warm {
             format!("no previous plan; {error}")
+        } else if !prev_clear {
+            format!("the previous plan runs into the clearance margin; {error}")
+        } else {
+            format!("{} consecutive failures; last: {error}", self.failures)
         };
         PlanStatus::Fallback { reason: why }
     }
@@ -462,5 +469,20 @@ impl Planner {
         }
         self.x[0] = *x0;
         self.u.fill(hover_input(&self.prm));
+    }
+}
+
+/// Shifts a plan by `s` stages: stage k becomes stage k + s of the old one; past the old
+/// horizon the last input is held and the model integrated.
+fn shift_plan(x: &mut [State], u: &mut [Input], s: usize, disc: &crate::model::Discretizer) {
+    let n = u.len();
+    let last_u = u[n - 1];
+    x.rotate_left(s.min(n));
+    u.rotate_left(s % n);
+    for k in (n - s.min(n))..n {
+        u[k] = last_u;
+    }
+    for k in (n + 1 - s.min(n))..=n {
+        x[k] = disc.step(&x[k - 1], &last_u);
     }
 }

@@ -54,8 +54,11 @@ pub struct SqpSettings {
     pub stationarity_tol: f64,
     pub feasibility_tol: f64,
     /// An iterate whose largest dynamics defect is below this may be flown when the budget or
-    /// the iteration cap stops the loop.
+    /// the iteration cap stops the loop …
     pub acceptable_feasibility_tol: f64,
+    /// … and whose nodes lie no deeper inside the clearance margin than the measured state
+    /// plus this, m.
+    pub acceptable_clearance_violation_m: f64,
     pub levenberg: f64,
     /// Clarabel's iteration cap and tolerance per QP.
     pub qp_max_iterations: u32,
@@ -95,7 +98,7 @@ pub struct SqpReport {
     /// The largest violation of the clearance margin at any node of the returned iterate, m:
     /// > 0 when a slack stayed active (0 without clearance constraints).
     pub clearance_slack_m: f64,
-    /// The returned iterate is dynamically consistent enough to fly.
+    /// The returned iterate is dynamically consistent and clear enough to fly.
     pub acceptable: bool,
     pub cost: CostSplit,
     pub times: PhaseTimes,
@@ -263,18 +266,27 @@ impl Sqp {
             }
         };
         let (_, feasibility) = ocp.defects(x0, x, u);
+        let clearance_slack_m = ocp.clearance_slack_m(x);
         SqpReport {
             acceptable: feasibility <= self.settings.acceptable_feasibility_tol
+                && self.clearance_acceptable(ocp, x0, x)
                 && !matches!(status, SqpStatus::QpFailed(_)),
             status,
             iterations,
             qp_iterations,
             stationarity,
             feasibility,
-            clearance_slack_m: ocp.clearance_slack_m(x),
+            clearance_slack_m,
             cost: ocp.cost(x, u, refs),
             times,
         }
+    }
+
+    /// Whether plan `x` may be flown as far as clearance goes: no node inside the margin by
+    /// more than `acceptable_clearance_violation_m` beyond what the measured state already is.
+    pub fn clearance_acceptable(&self, ocp: &Ocp, x0: &State, x: &[State]) -> bool {
+        let v0 = ocp.clearance.as_ref().map_or(0.0, |c| c.violation(x0));
+        ocp.clearance_slack_m(x) <= v0 + self.settings.acceptable_clearance_violation_m
     }
 
     /// Whether the step just taken (length `a`) left the flown part of the plan in place: no
