@@ -358,3 +358,59 @@ fn time_budget_stops_the_loop_with_the_best_iterate() {
     );
     assert!(out.plan.x.iter().flatten().all(|v| v.is_finite()));
 }
+
+/// A planning problem file of tests/data (the `plan` command's format, read here by hand).
+fn data_problem(name: &str) -> (State, Vec<Segment>, Vec<[f64; 3]>) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let arr = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).collect()
+    };
+    let s = &v["state"];
+    let mut x = [0.0; 14];
+    x[0..3].copy_from_slice(&arr(&s["position_ned_m"]));
+    x[3..6].copy_from_slice(&arr(&s["velocity_ned_mps"]));
+    x[6..9].copy_from_slice(&arr(&s["euler_rad"]));
+    x[9..12].copy_from_slice(&arr(&s["body_rates_radps"]));
+    x[ix::ALPHA] = s["joint_rad"].as_f64().unwrap();
+    x[ix::ALPHA_DOT] = s["joint_rate_radps"].as_f64().unwrap();
+    let segs = serde_json::from_value(v["segments"].clone()).unwrap();
+    let wps = v["reference"]["waypoints_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| {
+            let a = arr(w);
+            [a[0], a[1], a[2]]
+        })
+        .collect();
+    (x, segs, wps)
+}
+
+#[test]
+fn a_settled_solve_flies_the_same_as_a_converged_one() {
+    // GIVEN the window and pillars problems solved to the KKT tolerances and with the default
+    // settling rule (stop once a step moves no flown node by 1 mm)
+    for name in ["window_problem.json", "pillars_problem.json"] {
+        let (x0, segs, wps) = data_problem(name);
+        let full = plan(&mut Planner::new(&config(25)), x0, &segs, &wps, 0.0);
+        let mut cfg = config(25);
+        cfg.mpc.settle_tol = 1e-3;
+        let settled = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+        assert!(full.status.is_success() && settled.status.is_success());
+        assert!(settled.iterations <= full.iterations);
+        // THEN the nodes flown before the next cycle (one stage plus the 0.35 s lead, and the
+        // node after: 0 … 6) agree within 2 mm and 2 mrad
+        for k in 0..=6 {
+            let (a, b) = (settled.plan.x[k], full.plan.x[k]);
+            for i in [ix::PN, ix::PE, ix::PD, ix::YAW, ix::ALPHA] {
+                assert!(
+                    (a[i] - b[i]).abs() < 2e-3,
+                    "{name} node {k} state {i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
+            }
+        }
+    }
+}

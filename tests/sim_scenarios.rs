@@ -30,6 +30,12 @@ fn assert_passes(m: &Metrics) {
         m.scenario,
         m.min_clearance_m
     );
+    assert!(
+        m.first_contact.is_none(),
+        "{}: {:?}",
+        m.scenario,
+        m.first_contact
+    );
 }
 
 /// The metrics that must not depend on the machine (everything but solve times).
@@ -64,6 +70,7 @@ scenario_test!(convex_gap);
 scenario_test!(curved_passage);
 scenario_test!(inclined_passage);
 scenario_test!(open_field);
+scenario_test!(forest_5);
 
 #[test]
 fn ablation_without_the_reduction_factor_deviates_more_or_fails() {
@@ -99,6 +106,48 @@ fn degraded() -> Config {
     cfg.sim.mass_scale = 1.1;
     cfg
 }
+
+/// 0.5 m/s² gusts (1 s correlation), `seed`.
+fn gusty(seed: u64) -> Config {
+    let mut cfg = Config::default();
+    cfg.sim.gust_std_mps2 = 0.5;
+    cfg.sim.gust_time_constant_s = 1.0;
+    cfg.sim.seed = seed;
+    cfg
+}
+
+/// 3 cm range noise, `seed`.
+fn noisy(seed: u64) -> Config {
+    let mut cfg = Config::default();
+    cfg.sim.lidar_noise_std_m = 0.03;
+    cfg.sim.seed = seed;
+    cfg
+}
+
+/// Each degradation on both scenarios, two seeds each: no contact and `[expect]` met.
+macro_rules! degraded_test {
+    ($name:ident, $make:expr) => {
+        #[test]
+        fn $name() {
+            for scenario in ["narrow_window", "cluttered_pillars"] {
+                for seed in [2, 3] {
+                    let cfg: Config = $make(seed);
+                    let m = fly(scenario, &cfg);
+                    assert!(m.first_contact.is_none(), "{scenario} seed {seed}: {m:#?}");
+                    assert!(m.expect_met, "{scenario} seed {seed}: {:?}", m.expect_failures);
+                }
+            }
+        }
+    };
+}
+
+degraded_test!(gusts_of_half_a_metre_per_second_squared_touch_nothing, gusty);
+degraded_test!(three_centimetres_of_range_noise_touch_nothing, noisy);
+degraded_test!(dropouts_noise_and_mass_mismatch_touch_nothing, |seed| {
+    let mut cfg = degraded();
+    cfg.sim.seed = seed;
+    cfg
+});
 
 #[test]
 fn narrow_window_survives_dropouts_noise_and_mass_mismatch() {
