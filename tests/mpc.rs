@@ -361,10 +361,17 @@ fn time_budget_stops_the_loop_with_the_best_iterate() {
 
 /// A planning problem file of tests/data (the `plan` command's format, read here by hand).
 fn data_problem(name: &str) -> (State, Vec<Segment>, Vec<[f64; 3]>) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name);
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let arr = |x: &serde_json::Value| -> Vec<f64> {
-        x.as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).collect()
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_f64().unwrap())
+            .collect()
     };
     let s = &v["state"];
     let mut x = [0.0; 14];

@@ -48,6 +48,9 @@ const WAYPOINTS: [[f64; 3]; 2] = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
 fn config() -> Config {
     let mut cfg = Config::default();
     cfg.mpc.max_sqp_iterations = 50;
+    cfg.mpc.warm_sqp_iterations = 50;
+    // Good cycles converge to the KKT tolerances (the settling rule is tested in tests/mpc.rs).
+    cfg.mpc.settle_tol = 0.0;
     cfg.mpc.time_budget_ms = 10_000.0; // never binding on a clock that stands still
     cfg.safety.fallback_after_failures = K;
     cfg.safety.brake_decel_mps2 = DECEL_MPS2;
@@ -314,6 +317,42 @@ fn after_a_reset_the_first_failure_brakes_instead_of_flying_a_stale_plan() {
     let out = step(&mut p, x0, t);
     assert!(is_fallback(&out.status), "{:?}", out.status);
     assert_brakes_and_holds(&cfg, &out, &x0);
+}
+
+#[test]
+fn later_failures_fly_the_first_braking_plan_on_to_its_stop_point() {
+    // GIVEN a braking plan started at the first fallback
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let x0 = unrecoverable(&hover_state([1.0, 0.0, -1.2], 0.0), [0.4, 0.0, 0.0]);
+    let first = step(&mut p, x0, 0.0);
+    assert!(is_fallback(&first.status), "{:?}", first.status);
+    // WHEN the next cycles fail too while the vehicle has drifted 0.2 m east of the plan (a
+    // follower's integrator pushing it)
+    for c in 1..=3 {
+        let mut drifted = first.plan.x[c];
+        drifted[ix::PE] += 0.2;
+        let x = unrecoverable(&drifted, [0.4 - 0.1 * c as f64, 0.1, 0.0]);
+        let out = step(&mut p, x, c as f64 * cfg.mpc.dt_s);
+        assert!(is_fallback(&out.status), "cycle {c}: {:?}", out.status);
+        // THEN it flies the first braking plan on, shifted by the elapsed stages, towards the
+        // same stopping point — not a new one re-anchored at the drifted vehicle
+        assert_eq!(out.plan.x[0], x, "node 0 is the measured state");
+        for k in 1..=first.plan.x.len() - 1 - c {
+            for i in [ix::PN, ix::PE, ix::VN, ix::VE, ix::ALPHA] {
+                assert!(
+                    (out.plan.x[k][i] - first.plan.x[k + c][i]).abs() < 1e-9,
+                    "cycle {c} node {k} state {i}"
+                );
+            }
+        }
+        let stop = first.plan.x.last().unwrap();
+        let end = out.plan.x.last().unwrap();
+        assert!((end[ix::PN] - stop[ix::PN]).hypot(end[ix::PE] - stop[ix::PE]) < 1e-9);
+    }
+    // AND a good cycle ends the hold: the next failure brakes anew from where it is
+    let ok = step(&mut p, hover_state([1.5, 0.3, -1.2], 0.0), 0.4);
+    assert!(ok.status.is_success(), "{:?}", ok.status);
 }
 
 /// The SQP's clock reads (src/mpc/sqp.rs, src/mpc/planner.rs): `step` reads the start (which

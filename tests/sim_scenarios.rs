@@ -134,14 +134,21 @@ macro_rules! degraded_test {
                     let cfg: Config = $make(seed);
                     let m = fly(scenario, &cfg);
                     assert!(m.first_contact.is_none(), "{scenario} seed {seed}: {m:#?}");
-                    assert!(m.expect_met, "{scenario} seed {seed}: {:?}", m.expect_failures);
+                    assert!(
+                        m.expect_met,
+                        "{scenario} seed {seed}: {:?}",
+                        m.expect_failures
+                    );
                 }
             }
         }
     };
 }
 
-degraded_test!(gusts_of_half_a_metre_per_second_squared_touch_nothing, gusty);
+degraded_test!(
+    gusts_of_half_a_metre_per_second_squared_touch_nothing,
+    gusty
+);
 degraded_test!(three_centimetres_of_range_noise_touch_nothing, noisy);
 degraded_test!(dropouts_noise_and_mass_mismatch_touch_nothing, |seed| {
     let mut cfg = degraded();

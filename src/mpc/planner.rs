@@ -137,6 +137,13 @@ pub struct Planner {
     carry_x: Vec<State>,
     carry_u: Vec<Input>,
     carry: bool,
+    /// The braking plan being flown since the first fallback of a run of failures, and the
+    /// time of its node 0: later failures fly it on to its stopping point instead of braking
+    /// anew from wherever the vehicle has drifted (re-anchored at the vehicle each cycle, a
+    /// follower's integrator walked it along at 0.1 m/s into a pillar).
+    hold_x: Vec<State>,
+    hold_u: Vec<Input>,
+    hold_since_s: Option<f64>,
 }
 
 impl Planner {
@@ -184,6 +191,9 @@ impl Planner {
             carry_x: vec![[0.0; NX]; n + 1],
             carry_u: vec![[0.0; NU]; n],
             carry: false,
+            hold_x: vec![[0.0; NX]; n + 1],
+            hold_u: vec![[0.0; NU]; n],
+            hold_since_s: None,
             ocp,
             sqp,
         }
@@ -194,6 +204,7 @@ impl Planner {
         self.refs.reset();
         self.have_plan = false;
         self.failures = 0;
+        self.hold_since_s = None;
     }
 
     /// The data of the last QP that failed, for writing it out (the core does no I/O).
@@ -266,10 +277,13 @@ impl Planner {
             (SqpStatus::Settled, true) => PlanStatus::Settled,
             (SqpStatus::MaxIterations, true) => PlanStatus::MaxIterations,
             (SqpStatus::TimeBudget, true) => PlanStatus::TimeBudget,
-            (SqpStatus::QpFailed(e), _) => self.fail(warm, &input.state, e.to_string()),
+            (SqpStatus::QpFailed(e), _) => {
+                self.fail(warm, &input.state, input.time_s, e.to_string())
+            }
             (s, _) => self.fail(
                 warm,
                 &input.state,
+                input.time_s,
                 format!(
                     "{s:?} with dynamics defect {:.2e}, {:.3} m inside the clearance margin",
                     rep.feasibility, rep.clearance_slack_m
@@ -278,6 +292,7 @@ impl Planner {
         };
         if status.is_success() {
             self.failures = 0;
+            self.hold_since_s = None;
         }
         self.have_plan = true;
         self.last_time_s = input.time_s;
@@ -382,6 +397,7 @@ impl Planner {
             self.prev_x.copy_from_slice(&self.x);
             self.prev_u.copy_from_slice(&self.u);
             self.prev_x[0] = *x0;
+            self.ocp.bounds.clamp(&mut self.prev_x, &mut self.prev_u);
             if self.carry {
                 self.x.copy_from_slice(&self.carry_x);
                 self.u.copy_from_slice(&self.carry_u);
@@ -407,7 +423,7 @@ impl Planner {
     }
 
     /// A failed cycle: fly the shifted previous plan, or brake and hold after K failures.
-    fn fail(&mut self, warm: bool, x0: &State, error: String) -> PlanStatus {
+    fn fail(&mut self, warm: bool, x0: &State, t_s: f64, error: String) -> PlanStatus {
         self.failed_qp = Some(self.sqp.qp.data());
         self.failures += 1;
         // The previous plan is flown again only while the part of it that can still be flown
@@ -423,7 +439,7 @@ impl Planner {
             self.u.copy_from_slice(&self.prev_u);
             return PlanStatus::QpFailed { error };
         }
-        self.hold_plan(x0);
+        self.fly_hold(x0, t_s);
         // The braking plan is not dynamically consistent: warm-starting from it would hand
         // the SQP large defects, so the next cycle carries on from the unfinished iterate, or
         // else starts cold.
@@ -436,6 +452,37 @@ impl Planner {
             format!("{} consecutive failures; last: {error}", self.failures)
         };
         PlanStatus::Fallback { reason: why }
+    }
+
+    /// Flies the braking plan: the one already being flown, on from where it has got to, or
+    /// a new one from the measured state.
+    fn fly_hold(&mut self, x0: &State, t_s: f64) {
+        let elapsed = self
+            .hold_since_s
+            .map(|t0| ((t_s - t0) / self.ocp.dt_s).round());
+        match elapsed {
+            Some(k) if k >= 0.0 => {
+                let k = k as usize;
+                shift_plan(
+                    &mut self.hold_x,
+                    &mut self.hold_u,
+                    k.min(self.ocp.n),
+                    &self.ocp.disc,
+                );
+                // Past its end the plan is at rest at its stopping point: the shift's model
+                // step from a hover input keeps it there.
+                self.hold_since_s = Some(t_s);
+                self.x.copy_from_slice(&self.hold_x);
+                self.u.copy_from_slice(&self.hold_u);
+                self.x[0] = *x0;
+            }
+            _ => {
+                self.hold_plan(x0);
+                self.hold_x.copy_from_slice(&self.x);
+                self.hold_u.copy_from_slice(&self.u);
+                self.hold_since_s = Some(t_s);
+            }
+        }
     }
 
     /// Brake along the current velocity at `brake_decel_mps2`, then hold; yaw and joint angle
