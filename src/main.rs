@@ -236,7 +236,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::CheckConfig { file } => {
             let cfg = Config::load(&file)?;
-            emit(&format!("{}: ok\n{}", file.display(), cfg.summary()))?;
+            emit(&format!(
+                "{}: ok\n{}",
+                file.display(),
+                cli::check_config::config_summary(&cfg)
+            ))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Plan {

@@ -1,5 +1,6 @@
 //! The bodies of the CLI's subcommands; `main.rs` only parses arguments and dispatches.
 
+pub mod check_config;
 pub mod costmap;
 pub mod lidar_dump;
 pub mod plan;

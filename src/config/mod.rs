@@ -118,41 +118,6 @@ impl Config {
         self.log.validate(&mut out);
         out
     }
-
-    /// A short human summary for `check-config`.
-    pub fn summary(&self) -> String {
-        let v = &self.vehicle;
-        let prm = crate::model::VehicleParams::from(v);
-        let m = &self.mpc;
-        let c = &self.cost;
-        format!(
-            "vehicle: {:.3} kg, arm {:.3} m, width {:.3} m unfolded / {:.3} m folded\n\
-             mpc: N = {} x {:.3} s ({:.1} s horizon), {} RK4 substep(s)\n\
-             cost: W_o = {:.4}, d0 = {:.2} m, reduction factor {}, w_long {} / w_lat {}\n\
-             perception: eps {:.2} m, min points {}, max {} segments\n\
-             lidar: {} beams at {} Hz, {}..{} m",
-            v.mass_kg,
-            v.arm_length_m,
-            crate::model::footprint::total_width_m(&prm, 0.0),
-            crate::model::footprint::total_width_m(&prm, v.joint_max_rad),
-            m.horizon_steps,
-            m.dt_s,
-            m.horizon_steps as f64 * m.dt_s,
-            m.rk4_substeps,
-            c.obstacle_weight,
-            c.d0_m,
-            if c.crf { "on" } else { "off" },
-            c.weight_longitudinal,
-            c.weight_lateral,
-            self.perception.dbscan_eps_m,
-            self.perception.dbscan_min_points,
-            self.perception.max_segments,
-            self.lidar.beams_per_turn,
-            self.lidar.rate_hz,
-            self.lidar.range_min_m,
-            self.lidar.range_max_m,
-        )
-    }
 }
 
 #[cfg(test)]
