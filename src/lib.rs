@@ -1,7 +1,7 @@
 //! morphoplan: an onboard real-time MPC flight planner for a morphing quadrotor.
 //!
 //! The numerical core (`model`, `perception`, `cost`, `reference`, `mpc`, `sim`) is pure,
-//! synchronous Rust with no I/O and no clock reads: time is an argument (DESIGN.md §1).
+//! synchronous Rust with no I/O and no clock reads: time is an argument (docs/ARCHITECTURE.md §1).
 #![forbid(unsafe_code)]
 // Numerical kernels index several arrays with one subscript (state i, row r, stage k), as the
 // equations do; iterator chains over zipped arrays would read worse.

@@ -5,7 +5,7 @@ use super::check::{Checker, Violation};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
-/// `[vehicle]`: MorphoCopter parameters (DESIGN.md §4; paper authors' implementation).
+/// `[vehicle]`: MorphoCopter parameters (docs/ARCHITECTURE.md §4; paper authors' implementation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleConfig {
@@ -107,7 +107,7 @@ impl VehicleConfig {
     }
 }
 
-/// `[mpc]`: the optimal control problem and its SQP solver (DESIGN.md §8).
+/// `[mpc]`: the optimal control problem and its SQP solver (docs/ARCHITECTURE.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MpcConfig {
@@ -283,7 +283,7 @@ pub struct CostConfig {
     pub weight_joint_torque: f64,
     /// W_o of Eq. (obstacle cost). Default 1/e = 0.36787944117144233: Table II prints 1.0, but
     /// the authors' code computed W·factor·exp(−d*²/d0²), i.e. W_o = W/e, and that produced the
-    /// published runs (DESIGN.md §6). ≥ 0.
+    /// published runs (docs/ARCHITECTURE.md §4). ≥ 0.
     pub obstacle_weight: f64,
     /// d0: distance at which the cost equals W_o, m. Default 0.6; > 0.
     pub d0_m: f64,
@@ -292,7 +292,7 @@ pub struct CostConfig {
     pub crf: bool,
     /// At nodes whose reference sits on the final waypoint, weigh lateral error like
     /// longitudinal error, so the nearest obstacle's cost cannot hold the vehicle beside the
-    /// goal (DESIGN.md §7). Default true.
+    /// goal (docs/ARCHITECTURE.md §4). Default true.
     pub goal_full_position_weight: bool,
     /// With `goal_full_position_weight`, the weight of both horizontal position errors at
     /// those nodes (m⁻²). The obstacle cost still pulls with ~0.2 /m at 1.1 m from a pillar,
@@ -341,7 +341,7 @@ impl CostConfig {
     }
 }
 
-/// `[perception]`: scan → obstacle line segments (Algorithm 1, DESIGN.md §5).
+/// `[perception]`: scan → obstacle line segments (Algorithm 1, docs/ARCHITECTURE.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PerceptionConfig {
@@ -438,7 +438,7 @@ impl PerceptionConfig {
     }
 }
 
-/// `[reference]`: position, yaw and joint references (Section III-D, DESIGN.md §7).
+/// `[reference]`: position, yaw and joint references (Section III-D, docs/ARCHITECTURE.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReferenceConfig {
@@ -447,7 +447,7 @@ pub struct ReferenceConfig {
     /// Nominal vertical travel speed along the path, m/s. Default 0.5; > 0.
     pub speed_vertical_mps: f64,
     /// The yaw reference's travel direction at a node is measured to the first later planned
-    /// node at least this far away, and held where none is (DESIGN.md §7 holds it below
+    /// node at least this far away, and held where none is (the travel axis holds it below
     /// 5 cm/s; a baseline also ignores millimetre wiggles), m. Default 0.15; > 0.
     pub yaw_baseline_m: f64,
     /// The travel axis sets the yaw reference only near obstacles: fully within half this
@@ -591,7 +591,7 @@ impl LidarConfig {
     }
 }
 
-/// `[sim]`: the closed-loop simulator (DESIGN.md §10).
+/// `[sim]`: the closed-loop simulator (docs/ARCHITECTURE.md §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
@@ -722,7 +722,7 @@ impl SimConfig {
 }
 
 /// `[link]`: setpoints to the low-level follower (PX4 over MAVLink, or the simulator's), and
-/// the offboard link's timing (DESIGN.md §9).
+/// the offboard link's timing (docs/ARCHITECTURE.md §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkConfig {

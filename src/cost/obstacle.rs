@@ -1,5 +1,5 @@
 //! The obstacle cost with the cost reduction factor (paper Eq. obstacle cost, Algorithm 2;
-//! DESIGN.md §6).
+//! docs/ARCHITECTURE.md §4).
 //!
 //! J_o(p) = W_o · (1 − (μ² − 1)²) · exp(1 − d*²/d0²) = W_o · μ²(2 − μ²) · exp(1 − d*²/d0²)
 //!
@@ -13,7 +13,7 @@
 //! the one that sets μ) are re-evaluated with [`Jet`] for the exact gradient and Hessian of the
 //! piecewise-smooth cost. The Hessian handed to the QP is that exact 2×2 matrix with its
 //! eigenvalues clipped at zero. It is never a square-root residual √(2 J_o): √J_o ∝ |μ| has a
-//! kink on the passage centre line, and Gauss–Newton on it stalls (DESIGN.md §6).
+//! kink on the passage centre line, and Gauss–Newton on it stalls (docs/ARCHITECTURE.md §4).
 
 use super::jet::{dot, sub, JVec, Jet};
 use crate::config::CostConfig;

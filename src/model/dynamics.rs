@@ -1,4 +1,4 @@
-//! Continuous dynamics ẋ = f(x, u) of the MorphoCopter (paper Section III-A, DESIGN.md §4).
+//! Continuous dynamics ẋ = f(x, u) of the MorphoCopter (paper Section III-A, Eq. 1–7).
 //!
 //! State x = [p (NED, m), v (NED, m/s), φ θ ψ (ZYX Euler, rad), p q r (body FRD, rad/s),
 //! α (rad), α̇ (rad/s)]; input u = [u1..u4 rotor thrusts (N), u_α joint torque (N·m)].
@@ -37,10 +37,10 @@ pub type Input = [f64; NU];
 /// ẋ = f(x, u).
 ///
 /// - ṗ = v; v̇ = [0, 0, g] + R(φ, θ, ψ)·[0, 0, −T]/m with T = cos δ · Σ u_i (Eq. 2–3).
-/// - [φ̇, θ̇, ψ̇] = W⁻¹ [p, q, r] with the ZYX matrix W of DESIGN.md §4 (the paper prints +sin θ
-///   and swaps θ̇/ψ̇: typos), i.e. φ̇ = p + tan θ (sin φ q + cos φ r), θ̇ = cos φ q − sin φ r,
-///   ψ̇ = (sin φ q + cos φ r) / cos θ.
-/// - ω̇ = I(α)⁻¹ (τ − ω × I(α) ω) with the α-dependent inertia and torque map of §4.
+/// - [φ̇, θ̇, ψ̇] = W⁻¹ [p, q, r] with the ZYX matrix W (Eq. 4–5 as docs/ARCHITECTURE.md §4
+///   writes them: the paper prints +sin θ and swaps θ̇/ψ̇, typos), i.e.
+///   φ̇ = p + tan θ (sin φ q + cos φ r), θ̇ = cos φ q − sin φ r, ψ̇ = (sin φ q + cos φ r) / cos θ.
+/// - ω̇ = I(α)⁻¹ (τ − ω × I(α) ω) with the α-dependent inertia and torque map (Eq. 6).
 /// - α̈ = u_α / I_joint.
 pub fn f<T: Real>(prm: &VehicleParams, x: &[T; NX], u: &[T; NU]) -> [T; NX] {
     use ix::*;

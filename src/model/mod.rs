@@ -1,4 +1,4 @@
-//! The 14-state morphing vehicle model (paper Section III-A, DESIGN.md §4).
+//! The 14-state morphing vehicle model (paper Section III-A, docs/ARCHITECTURE.md §4).
 
 pub mod discretize;
 pub mod dual;

@@ -2,7 +2,7 @@
 
 use crate::config::VehicleConfig;
 
-/// MorphoCopter parameters (DESIGN.md §4). Angles in radians.
+/// MorphoCopter parameters (docs/ARCHITECTURE.md §4). Angles in radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleParams {
     pub mass_kg: f64,

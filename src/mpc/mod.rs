@@ -1,5 +1,5 @@
 //! The nonlinear MPC: a Gauss–Newton SQP over the 14-state model whose QP subproblems
-//! Clarabel solves (paper Section III, DESIGN.md §8).
+//! Clarabel solves (paper Section III, docs/ARCHITECTURE.md §4).
 
 pub mod clearance;
 pub mod escape;

@@ -1,4 +1,4 @@
-//! The optimal control problem (paper Section III-B/F, DESIGN.md §8): horizon, bounds, and the
+//! The optimal control problem (paper Section III-B/F): horizon, bounds, and the
 //! objective dt·Σ_{k<N} ℓ_k + ℓ_N with its gradient and (PSD) Gauss–Newton Hessian.
 //!
 //! ℓ_k = ½‖y_k − y_ref‖²_{W_y} + ½‖u_k − u_hover‖²_{W_u} + J_o(p_k), y = (north, east, down, ψ, α);

@@ -2,7 +2,7 @@
 //!
 //! Each cycle: validate the input; warm start from the previous plan shifted by the elapsed
 //! stages (cold start: every state = the measured state, every input = hover, as the acados
-//! yardstick of DESIGN.md §8); build the references; run the SQP under the time budget. A failed
+//! yardstick); build the references; run the SQP under the time budget. A failed
 //! or unusable solve flies the previous plan shifted; after K consecutive failures a braking and
 //! hold plan. The output is always finite, and nothing here panics on any input.
 

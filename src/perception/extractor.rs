@@ -1,4 +1,4 @@
-//! The whole of Algorithm 1 (DESIGN.md §5) with buffers allocated once: filter, body →
+//! The whole of Algorithm 1 (docs/ARCHITECTURE.md §4) with buffers allocated once: filter, body →
 //! world, DBSCAN, break points, TLS fits, merging, then the nearest-first cap.
 
 use super::cluster::{Dbscan, Labels};

@@ -1,5 +1,5 @@
 //! Frames for the scan: sensor bearing → body bearing (mount yaw, flip) and body → world
-//! (vehicle pose, mount offset). World NED, body FRD (DESIGN.md §3).
+//! (vehicle pose, mount offset). World NED, body FRD (docs/ARCHITECTURE.md §3).
 
 use crate::config::LidarConfig;
 

@@ -1,4 +1,4 @@
-//! LiDAR scan → obstacle line segments (Algorithm 1, DESIGN.md §5).
+//! LiDAR scan → obstacle line segments (Algorithm 1, docs/ARCHITECTURE.md §4).
 //!
 //! [`SegmentExtractor::extract`] runs the pipeline: drop invalid returns ([`filter`]), place
 //! the returns in the world ([`frames`]), smooth close ranges ([`smooth`]), DBSCAN ([`cluster`]), break points, TLS fits and

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// One LiDAR revolution in the body frame (DESIGN.md §3).
+/// One LiDAR revolution in the body frame (docs/ARCHITECTURE.md §3).
 ///
 /// Bearing `angles_rad[i]` is measured from the vehicle nose, positive clockwise seen from
 /// above (RPLIDAR's convention), after the mount yaw and flip of `[lidar]` are applied by the

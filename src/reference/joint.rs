@@ -1,4 +1,4 @@
-//! The joint-angle reference from the body-y clearance (paper Eq. w and α_ref; DESIGN.md §7).
+//! The joint-angle reference from the body-y clearance (paper Eq. 13–14).
 
 use crate::model::VehicleParams;
 use crate::perception::Segment;
@@ -41,7 +41,7 @@ pub fn ray_distance(o: [f64; 2], dir: [f64; 2], max_m: f64, segments: &[Segment]
 
 /// The smallest ±body-y clearance of a vehicle at (north, east) with yaw ψ: rays cast from
 /// points spanning the whole vehicle along body x, from −(l + p_l/2) to +(l + p_l/2) — casting
-/// from the centre alone folds too late (DESIGN.md §7).
+/// from the centre alone folds too late (docs/ARCHITECTURE.md §4).
 pub fn body_y_clearance(
     prm: &VehicleParams,
     p_ne_m: [f64; 2],
@@ -65,7 +65,7 @@ pub fn body_y_clearance(
 }
 
 /// Replaces each α_ref[k] by the maximum over nodes k − lookbehind ..= k + lookahead: the
-/// look-ahead starts folding early enough for the servo (DESIGN.md §7); the look-behind keeps
+/// look-ahead starts folding early enough for the servo; the look-behind keeps
 /// the vehicle folded a little after the rays clear, because the tracking cost on the unfolded
 /// nodes ahead otherwise makes the plan start unfolding while the rear props are still in the
 /// slot (measured on narrow_window: the smallest clearance, 0.020 m, was at the exit).

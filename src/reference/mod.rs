@@ -1,5 +1,5 @@
 //! Stage references for the MPC: position from the waypoint path, yaw from the previous
-//! plan's travel axis, joint angle from the body-y clearance (Section III-D, DESIGN.md §7).
+//! plan's travel axis, joint angle from the body-y clearance (Section III-D).
 
 pub mod joint;
 pub mod path;

@@ -1,4 +1,4 @@
-//! The waypoint path and its sampling at the nominal speeds (DESIGN.md §7).
+//! The waypoint path and its sampling at the nominal speeds (docs/ARCHITECTURE.md §4).
 
 use super::ReferenceError;
 use std::path::Path as FsPath;

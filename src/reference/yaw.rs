@@ -1,5 +1,5 @@
 //! The yaw reference: the travel axis of the previous plan (paper Eq. yaw reference, made
-//! robust as DESIGN.md §7 measured).
+//! robust as measured in closed loop; docs/ARCHITECTURE.md §4).
 
 use std::f64::consts::{PI, TAU};
 
@@ -25,7 +25,7 @@ pub fn axis_near(psi: f64, near: f64) -> f64 {
 /// half turn nearer the previous node's reference, continuous from `current_yaw_rad` — and
 /// held where the plan does not move.
 ///
-/// Deviation from the paper and DESIGN.md §7 ("successive positions"): the direction at node j
+/// Deviation from the paper's Eq. 12 ("successive positions"): the direction at node j
 /// is measured to the first later node at least `baseline_m` away, and held when no node of the
 /// rest of the horizon is that far. At 0.2 m/s successive nodes are 2 cm apart, so 2 mm of
 /// lateral wiggle in a plan's tail is a 0.1 rad reference; yawing while pitched moves the plan
@@ -50,8 +50,8 @@ pub fn travel_axis(plan_ne_m: &[[f64; 2]], baseline_m: f64, current_yaw_rad: f64
 /// within `radius_m / 2` of the planned position, the reference path's axis `path_dir[j]` when
 /// none lies within `radius_m`, and a linear blend between.
 ///
-/// Deviation from DESIGN.md §7, measured in closed loop on open_field: the rotors are tilted
-/// (δ = 25°), so a yaw manoeuvre needs differential thrust that also rolls and pitches the
+/// Deviation from a plain travel axis, measured in closed loop on open_field: the rotors are
+/// tilted (δ = 25°), so a yaw manoeuvre needs differential thrust that also rolls and pitches the
 /// vehicle and curves its path; the travel axis of that curved plan exaggerates the curve the
 /// next cycle, and with the lateral weight nearly free (w_h = 0.026) the loop gain exceeded one:
 /// plans swung 0.4 m sideways and the yaw reference wound past ±3 rad in 2 s. In open space

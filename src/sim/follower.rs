@@ -1,4 +1,4 @@
-//! The low-level trajectory follower, like the paper's 120 Hz PID (DESIGN.md §10): cascaded
+//! The low-level trajectory follower, like the paper's 120 Hz PID: cascaded
 //! position/velocity PID → thrust vector → roll/pitch (tilt-limited) and total thrust; attitude
 //! PD → angular accelerations → torques through I(α); an α-aware allocation to the four rotors.
 //! Like PX4's (`MPC_USE_HTE`), it estimates the hover thrust online, so a vehicle heavier than

@@ -1,4 +1,4 @@
-//! The closed-loop simulator (DESIGN.md §10): scenario worlds, their geometry, a ray-cast 2D
+//! The closed-loop simulator: scenario worlds, their geometry, a ray-cast 2D
 //! LiDAR, a seeded random source, the plant and its low-level follower. Pure: no clock, no
 //! tokio; only [`World::load`] reads a file.
 

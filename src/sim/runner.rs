@@ -21,7 +21,7 @@ use crate::model::{ix, State, VehicleParams};
 use crate::mpc::{Clock, PlannerOutput};
 use crate::perception::{Scan, Segment};
 
-/// The planner rate, Hz (DESIGN.md: 10 Hz).
+/// The planner rate, Hz (10 Hz, docs/ARCHITECTURE.md §1).
 pub const PLANNER_RATE_HZ: f64 = 10.0;
 
 /// What the observer sees after each planner cycle.
