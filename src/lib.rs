@@ -16,6 +16,7 @@ pub mod link;
 pub mod model;
 pub mod mpc;
 pub mod perception;
+pub mod pipeline;
 pub mod plot;
 pub mod record;
 pub mod reference;

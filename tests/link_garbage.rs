@@ -5,11 +5,11 @@
 use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
 use morphoplan::daemon::companion::LinkStage;
-use morphoplan::link::autopilot_sim::SimAutopilot;
 use morphoplan::link::codec::{self, Framer};
 use morphoplan::link::udp::{Endpoint, UdpLink};
 use morphoplan::link::Offboard;
 use morphoplan::model::hover_state;
+use morphoplan::sim::autopilot::SimAutopilot;
 use proptest::prelude::*;
 use std::time::Duration;
 

@@ -6,12 +6,12 @@
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult};
 use morphoplan::config::Config;
 use morphoplan::daemon::sitl;
-use morphoplan::link::autopilot_sim::SimAutopilot;
 use morphoplan::link::codec::{self, MavHeader};
 use morphoplan::link::frames::Target;
 use morphoplan::link::Setpoint;
 use morphoplan::model::{hover_state, ix};
 use morphoplan::mpc::WallClock;
+use morphoplan::sim::autopilot::SimAutopilot;
 use morphoplan::sim::World;
 use std::path::Path;
 

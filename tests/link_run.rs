@@ -6,10 +6,10 @@
 //! (its clean shutdown); a `--duration` of 120 s bounds it if that line never comes.
 
 use morphoplan::config::Config;
-use morphoplan::link::autopilot_sim::{self, SimAutopilot};
 use morphoplan::link::codec::{self, Framer};
 use morphoplan::link::udp::{Endpoint, UdpLink};
 use morphoplan::model::hover_state;
+use morphoplan::sim::autopilot::{self, SimAutopilot};
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -76,7 +76,7 @@ fn a_port_in_use_is_named() {
 fn serve(mut link: UdpLink, stop: Arc<AtomicBool>) -> SimAutopilot {
     let cfg = Config::default();
     let mut ap = SimAutopilot::new(&cfg, hover_state([0.0, 0.0, -1.2], 0.0));
-    let mut framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
+    let mut framer = Framer::new(autopilot::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let start = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         while let Some(d) = link.recv_timeout(Duration::from_millis(1)).unwrap() {

@@ -6,9 +6,10 @@
 
 use morphoplan::config::Config;
 use morphoplan::mpc::WallClock;
+use morphoplan::pipeline::Cycle;
 use morphoplan::record::replay::{replay, Budget, CycleReport, ReplayReport};
 use morphoplan::record::{FlightLog, RecordReader, Recorder};
-use morphoplan::sim::runner::{self, CycleEvent};
+use morphoplan::sim::runner;
 use morphoplan::sim::World;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -36,7 +37,7 @@ fn recorded() -> &'static [u8] {
         let (w, cfg, path) = (world(), Config::default(), temp("flight.mcap"));
         let mut rec = Recorder::create(&path, &cfg).expect("create");
         rec.write_reference(&w.reference.waypoints_m).expect("ref");
-        let mut obs = |e: &CycleEvent| rec.write_cycle(e).expect("write");
+        let mut obs = |e: &Cycle| rec.write_cycle(e).expect("write");
         runner::run(&w, &cfg, &WallClock::new(), &mut obs);
         rec.finish().expect("finish");
         let bytes = std::fs::read(&path).expect("read");

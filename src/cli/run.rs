@@ -85,7 +85,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             Report::Status(s) => eprintln!("{}", status_line(s)),
             Report::Cycle(c) => {
                 if let Some(r) = rec.as_mut() {
-                    r.cycle(&c.as_event());
+                    r.cycle(c);
                 }
             }
         },

@@ -5,10 +5,11 @@ use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
 use morphoplan::mpc::WallClock;
+use morphoplan::pipeline::Cycle;
 use morphoplan::plot::{render_top_view, save_png, TopView};
 use morphoplan::record::status_name;
 use morphoplan::sim::metrics::Metrics;
-use morphoplan::sim::runner::{self, CycleEvent, SimResult};
+use morphoplan::sim::runner::{self, SimResult};
 use morphoplan::sim::World;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -54,7 +55,7 @@ pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) 
     let wall = WallClock::new();
     let mut next_report = 0.0;
     let mut err = std::io::stderr();
-    let mut observer = |e: &CycleEvent| {
+    let mut observer = |e: &Cycle| {
         if let Some(r) = rec.as_deref_mut() {
             r.cycle(e);
         }
@@ -74,8 +75,8 @@ pub fn fly(world: &World, args: &SimArgs, mut rec: Option<&mut FlightRecorder>) 
 }
 
 /// One progress line of a planner cycle.
-pub fn progress_line(e: &CycleEvent) -> String {
-    let (status, ms) = match e.output {
+pub fn progress_line(e: &Cycle) -> String {
+    let (status, ms) = match &e.output {
         Ok(o) => (status_name(&o.status), o.timings.total_ms),
         Err(x) => (format!("rejected: {x}"), 0.0),
     };

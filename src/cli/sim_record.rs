@@ -6,8 +6,8 @@
 
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
+use morphoplan::pipeline::Cycle;
 use morphoplan::record::{RecordError, Recorder};
-use morphoplan::sim::runner::CycleEvent;
 use morphoplan::sim::World;
 use std::path::{Path, PathBuf};
 
@@ -49,7 +49,7 @@ impl FlightRecorder {
     }
 
     /// Records one planner cycle; on the first error, reports it and stops recording.
-    pub fn cycle(&mut self, e: &CycleEvent) {
+    pub fn cycle(&mut self, e: &Cycle) {
         let Some(rec) = self.rec.as_mut() else {
             return;
         };

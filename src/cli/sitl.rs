@@ -52,9 +52,8 @@ pub fn run(
     let wall = WallClock::new();
     let mut next_report = 0.0;
     let res = sitl::run(&world, &cfg, &clock, &mut |c| {
-        let e = c.as_event();
         if let Some(r) = rec.as_mut() {
-            r.cycle(&e);
+            r.cycle(c);
         }
         if args.realtime {
             let lag = c.t_s - wall.now_s();
@@ -64,7 +63,7 @@ pub fn run(
         }
         if !args.quiet && c.t_s >= next_report {
             next_report += 2.0;
-            eprintln!("{}", progress_line(&e));
+            eprintln!("{}", progress_line(c));
         }
     })
     .context("sitl: loopback UDP")?;

@@ -5,87 +5,11 @@
 
 use crate::config::Config;
 use crate::link::codec::{self, Framer};
-use crate::link::{setpoint, Offboard, Setpoint};
-use crate::model::{ix, State};
-use crate::mpc::{Clock, Plan, Planner, PlannerError, PlannerInput, PlannerOutput};
-use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
-
-/// One planner cycle's inputs and result.
-pub struct Cycle {
-    pub t_s: f64,
-    pub state: State,
-    /// The scan (body frame) the segments came from.
-    pub scan: Scan,
-    pub segments: Vec<Segment>,
-    pub output: Result<PlannerOutput, PlannerError>,
-    pub setpoint: Setpoint,
-}
-
-impl Cycle {
-    /// The simulator's view of the cycle (for the flight recorder and progress lines).
-    pub fn as_event(&self) -> crate::sim::runner::CycleEvent<'_> {
-        crate::sim::runner::CycleEvent {
-            t_s: self.t_s,
-            state: &self.state,
-            scan: &self.scan,
-            segments: &self.segments,
-            output: &self.output,
-            setpoint: &self.setpoint,
-        }
-    }
-}
-
-/// Perception and planning: runs on the caller's thread (`sitl`) or a worker (`run`).
-pub struct PlanStage {
-    planner: Planner,
-    extractor: SegmentExtractor,
-    /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
-    waypoints: Option<Vec<[f64; 3]>>,
-}
-
-impl PlanStage {
-    /// `planner_cfg` may differ from `cfg` in its time budget (the simulator's option).
-    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
-        Self {
-            planner: Planner::new(planner_cfg),
-            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
-            waypoints,
-        }
-    }
-
-    /// The reference path in use (None until the first cycle, without one given).
-    pub fn waypoints(&self) -> Option<&[[f64; 3]]> {
-        self.waypoints.as_deref()
-    }
-
-    /// One cycle: `scan` (body frame) at state `x` (time `t_s`) → segments → `Planner::step`.
-    /// The cycle's setpoint is filled in by the link stage.
-    pub fn cycle(&mut self, x: State, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Cycle {
-        let wps = self
-            .waypoints
-            .get_or_insert_with(|| vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
-        let pose = ScanPose {
-            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
-            euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
-        };
-        let segments = self.extractor.extract(scan, &pose).to_vec();
-        let output = self.planner.step(&PlannerInput {
-            state: x,
-            segments: &segments,
-            reference: wps,
-            time_s: t_s,
-            clock,
-        });
-        Cycle {
-            t_s,
-            state: x,
-            scan: scan.clone(),
-            segments,
-            output,
-            setpoint: Setpoint::default(),
-        }
-    }
-}
+use crate::link::{setpoint, Offboard};
+use crate::model::State;
+use crate::mpc::{Clock, Plan};
+use crate::perception::Scan;
+use crate::pipeline::{Cycle, PlanStage};
 
 /// The link side: offboard state machine, framing, the latest plan sampled at t + lead.
 pub struct LinkStage {

@@ -5,14 +5,14 @@
 //! New plans need fresh telemetry and a scan younger than [`SCAN_MAX_AGE_S`]; without them
 //! the latest plan plays out and ends at rest (setpoint sampling holds its last node).
 
-use super::companion::{Cycle, LinkStage, PlanStage};
+use super::companion::LinkStage;
 use crate::config::Config;
 use crate::link::udp::{UdpError, UdpLink};
 use crate::link::LinkEvent;
 use crate::model::State;
 use crate::mpc::{Clock, WallClock};
 use crate::perception::Scan;
-use crate::sim::runner::PLANNER_RATE_HZ;
+use crate::pipeline::{Cycle, PlanStage, PLANNER_RATE_HZ};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver};
 use std::time::Duration;

@@ -9,17 +9,18 @@
 //! load except through the planner's budget (`sim.wall_clock_budget`, as in `sim`) and a
 //! datagram that loopback delivers one plant step late.
 
-use super::companion::{Companion, Cycle};
+use super::companion::Companion;
 use crate::config::Config;
-use crate::link::autopilot_sim::{self, SimAutopilot};
 use crate::link::codec::{self, Framer};
 use crate::link::udp::{Endpoint, UdpError, UdpLink};
 use crate::link::Phase;
 use crate::model::ix;
 use crate::model::VehicleParams;
 use crate::mpc::Clock;
+use crate::pipeline::{Cycle, PLANNER_RATE_HZ};
+use crate::sim::autopilot::{self, SimAutopilot};
 use crate::sim::metrics::Metrics;
-use crate::sim::runner::{self, PLANNER_RATE_HZ};
+use crate::sim::runner;
 use crate::sim::{LidarSim, World};
 
 /// Link figures of a SITL run (simulated time).
@@ -77,7 +78,7 @@ pub fn run(
     let wps = world.reference.waypoints_m.clone();
     let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()));
     let mut ap = SimAutopilot::new(cfg, x0);
-    let mut ap_framer = Framer::new(autopilot_sim::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
+    let mut ap_framer = Framer::new(autopilot::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
     let mut sk = sockets()?;
     let mut st = runner::Stats::new();

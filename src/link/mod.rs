@@ -1,8 +1,7 @@
-//! The link to the autopilot (DESIGN.md §9): setpoint shaping, the MAVLink glue, frames, the
-//! telemetry estimate and the offboard state machine (all pure, time as an argument), the
-//! UDP transport, and a simulated PX4-like autopilot for `sitl` and the tests.
+//! The link to the autopilot: setpoint shaping, the MAVLink glue, frames, the telemetry
+//! estimate and the offboard state machine (all pure, time as an argument), and the std UDP
+//! transport of `sitl` and the tests. The simulated autopilot is [`crate::sim::autopilot`].
 
-pub mod autopilot_sim;
 pub mod codec;
 pub mod frames;
 pub mod offboard;

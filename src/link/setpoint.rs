@@ -15,6 +15,19 @@ pub struct Setpoint {
     pub joint_rad: f64,
 }
 
+impl Setpoint {
+    /// At rest at state `x`: its position, yaw ψ and joint angle α, no velocity.
+    pub fn at_rest(x: &crate::model::State) -> Self {
+        Self {
+            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
+            v_ned_mps: [0.0; 3],
+            a_ned_mps2: [0.0; 3],
+            yaw_rad: x[ix::YAW],
+            joint_rad: x[ix::ALPHA],
+        }
+    }
+}
+
 /// The plan at `t_s`, interpolated linearly between nodes; before the plan its first node,
 /// past its end its last node at rest.
 pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {

@@ -5,7 +5,7 @@ use super::{RecordError, Recorder};
 use crate::link::setpoint::Setpoint;
 use crate::model::{ix, State};
 use crate::mpc::{PlanStatus, PlannerOutput};
-use crate::sim::runner::CycleEvent;
+use crate::pipeline::Cycle;
 use std::io::Write;
 
 /// Name of the Metadata record holding the reference path (key [`WAYPOINTS_KEY`]).
@@ -110,18 +110,18 @@ impl<W: Write> Recorder<W> {
     ///
     /// # Errors
     /// [`RecordError::Io`] on write failure.
-    pub fn write_cycle(&mut self, e: &CycleEvent) -> Result<(), RecordError> {
+    pub fn write_cycle(&mut self, e: &Cycle) -> Result<(), RecordError> {
         let t = e.t_s;
-        self.write_scan(t, e.scan)?;
-        self.write_state(t, &StateRecord::from_state(t, e.state))?;
+        self.write_scan(t, &e.scan)?;
+        self.write_state(t, &StateRecord::from_state(t, &e.state))?;
         let segments = SegmentsRecord {
             t_s: e.scan.stamp_s,
-            segments: e.segments.to_vec(),
+            segments: e.segments.clone(),
         };
         self.write_segments(t, &segments)?;
-        if let Ok(o) = e.output {
+        if let Ok(o) = &e.output {
             self.write_plan(t, &PlanRecord::from_output(o))?;
         }
-        self.write_setpoint(t, &SetpointRecord::from_setpoint(t, e.setpoint))
+        self.write_setpoint(t, &SetpointRecord::from_setpoint(t, &e.setpoint))
     }
 }

@@ -1,7 +1,9 @@
-//! The closed-loop simulator (DESIGN.md §10): scenario worlds, their geometry, a ray-cast 2D
-//! LiDAR, a seeded random source, the plant and its low-level follower. Pure: no clock, no
-//! tokio; only [`World::load`] reads a file.
+//! The closed-loop simulator: scenario worlds, their geometry, a ray-cast 2D
+//! LiDAR, a seeded random source, the plant and its low-level follower, and a simulated
+//! PX4-like autopilot around them that speaks MAVLink. Pure: no clock, no tokio; only
+//! [`World::load`] reads a file.
 
+pub mod autopilot;
 pub mod follower;
 pub mod geometry;
 pub mod lidar;

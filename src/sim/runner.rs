@@ -11,26 +11,13 @@ use super::plant::Plant;
 use super::rng::Rng;
 use super::world::World;
 use crate::config::Config;
-use crate::daemon::companion::PlanStage;
 use crate::link::setpoint::{self, Setpoint};
 use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
 use crate::mpc::{Clock, PlannerOutput};
-use crate::perception::{Scan, Segment};
+use crate::pipeline::{Cycle, PlanStage};
 
-/// The planner rate, Hz (DESIGN.md: 10 Hz).
-pub const PLANNER_RATE_HZ: f64 = 10.0;
-
-/// What the observer sees after each planner cycle.
-pub struct CycleEvent<'a> {
-    pub t_s: f64,
-    pub state: &'a State,
-    pub scan: &'a Scan,
-    pub segments: &'a [Segment],
-    /// The planner's output (Err: the input was rejected).
-    pub output: &'a Result<PlannerOutput, crate::mpc::PlannerError>,
-    pub setpoint: &'a Setpoint,
-}
+pub use crate::pipeline::PLANNER_RATE_HZ;
 
 /// The flown trajectory, for pictures.
 #[derive(Debug, Clone, Default)]
@@ -134,7 +121,7 @@ pub fn run(
     world: &World,
     cfg: &Config,
     clock: &dyn Clock,
-    observer: &mut dyn FnMut(&CycleEvent),
+    observer: &mut dyn FnMut(&Cycle),
 ) -> SimResult {
     let prm = VehicleParams::from(&cfg.vehicle);
     let x0 = world.start_state();
@@ -189,7 +176,7 @@ pub fn run(
                 sp = setpoint::sample(p, t + lead);
             }
             c.setpoint = sp;
-            observer(&c.as_event());
+            observer(&c);
         } else if let Some(p) = &plan {
             // Between cycles the setpoint moves along the latest plan (on a cycle it was just
             // sampled above).

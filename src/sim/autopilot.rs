@@ -1,6 +1,6 @@
 //! A simulated PX4-like autopilot that speaks the same MAVLink as PX4 (pure: messages in,
 //! messages out, time advanced by the caller). It runs the project's plant and low-level
-//! follower ([`crate::sim::plant`], [`crate::sim::follower`]) at their rates on the received
+//! follower ([`super::plant`], [`super::follower`]) at their rates on the received
 //! setpoints, and publishes HEARTBEAT (1 Hz), LOCAL_POSITION_NED (30 Hz) and ATTITUDE (50 Hz).
 //!
 //! Like PX4 it refuses OFFBOARD (COMMAND_ACK DENIED and a STATUSTEXT) unless setpoints have
@@ -9,13 +9,13 @@
 //! POSCTL, held at its start pose as on a stand at altitude (no take-off phase); once armed
 //! and outside OFFBOARD it holds the position where it was.
 
-use super::codec::{self, MavHeader, MavMessage};
-use super::frames::to_autopilot;
-use super::Setpoint;
+use super::follower::Follower;
+use super::plant::Plant;
 use crate::config::Config;
+use crate::link::codec::{self, MavHeader, MavMessage};
+use crate::link::frames::to_autopilot;
+use crate::link::Setpoint;
 use crate::model::{ix, State, VehicleParams};
-use crate::sim::follower::Follower;
-use crate::sim::plant::Plant;
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavResult, MavSeverity, COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
@@ -75,7 +75,7 @@ impl SimAutopilot {
             alpha_cmd_rad: x0[ix::ALPHA],
             setpoint: None,
             stream_since_s: None,
-            hold: pose_setpoint(&x0),
+            hold: Setpoint::at_rest(&x0),
             next_s: [0.0; 3],
             outbox: Vec::new(),
             setpoints_received: 0,
@@ -155,7 +155,7 @@ impl SimAutopilot {
             MavCmd::MAV_CMD_DO_SET_MODE => self.on_set_mode(c),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 == 1.0 => {
                 self.armed = true;
-                self.hold = pose_setpoint(&self.plant.x);
+                self.hold = Setpoint::at_rest(&self.plant.x);
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 == 0.0 => {
@@ -199,7 +199,7 @@ impl SimAutopilot {
             }
             codec::PX4_MAIN_MODE_POSCTL | codec::PX4_MAIN_MODE_AUTO => {
                 self.custom_mode = codec::px4_custom_mode(main, sub);
-                self.hold = pose_setpoint(&self.plant.x);
+                self.hold = Setpoint::at_rest(&self.plant.x);
                 MavResult::MAV_RESULT_ACCEPTED
             }
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
@@ -214,7 +214,7 @@ impl SimAutopilot {
         {
             self.custom_mode =
                 codec::px4_custom_mode(codec::PX4_MAIN_MODE_AUTO, codec::PX4_SUB_MODE_AUTO_LOITER);
-            self.hold = pose_setpoint(&self.plant.x);
+            self.hold = Setpoint::at_rest(&self.plant.x);
             self.outbox.push(codec::statustext(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
                 "Offboard lost: holding (AUTO.LOITER)",
@@ -268,16 +268,5 @@ impl SimAutopilot {
                 }
             });
         }
-    }
-}
-
-/// A setpoint holding a state's position, yaw and joint angle.
-fn pose_setpoint(x: &State) -> Setpoint {
-    Setpoint {
-        p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
-        v_ned_mps: [0.0; 3],
-        a_ned_mps2: [0.0; 3],
-        yaw_rad: x[ix::YAW],
-        joint_rad: x[ix::ALPHA],
     }
 }

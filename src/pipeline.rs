@@ -1,0 +1,86 @@
+//! One planner cycle, the same under `sim`, `sitl`, `run` and the recorder: a scan (body
+//! frame) at a vehicle state → `SegmentExtractor::extract` (the paper's Algorithm 1) →
+//! `Planner::step` → the setpoint the follower gets. Pure and synchronous: the clock for the
+//! solver's budget is an argument, and nothing here reads a socket, a file or the time.
+//!
+//! Who may import what: `pipeline` uses `config`, `model`, `perception`, `mpc` and the
+//! setpoint type of `link::setpoint`; `sim` and `daemon` use `pipeline`; `pipeline` uses
+//! neither of them.
+
+use crate::config::Config;
+use crate::link::setpoint::Setpoint;
+use crate::model::{ix, State};
+use crate::mpc::{Clock, Planner, PlannerError, PlannerInput, PlannerOutput};
+use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
+
+/// The planner rate, Hz (one cycle per 100 ms, the paper's MPC rate).
+pub const PLANNER_RATE_HZ: f64 = 10.0;
+
+/// One planner cycle's inputs and result: what the recorder writes and the observers see.
+#[derive(Debug, Clone)]
+pub struct Cycle {
+    /// The time of the state the cycle planned from, s (simulated or the daemon's clock).
+    pub t_s: f64,
+    /// The vehicle state the plan starts at (configuration frame, NED).
+    pub state: State,
+    /// The scan (body frame) the segments came from.
+    pub scan: Scan,
+    /// World-frame obstacle segments.
+    pub segments: Vec<Segment>,
+    /// The planner's output (Err: the input was rejected).
+    pub output: Result<PlannerOutput, PlannerError>,
+    /// The setpoint sent at the cycle's time (filled in by whoever streams setpoints).
+    pub setpoint: Setpoint,
+}
+
+/// Perception and planning: runs on the caller's thread (`sim`, `sitl`) or a worker (`run`).
+pub struct PlanStage {
+    planner: Planner,
+    extractor: SegmentExtractor,
+    /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
+    waypoints: Option<Vec<[f64; 3]>>,
+}
+
+impl PlanStage {
+    /// `planner_cfg` may differ from `cfg` in its time budget (the simulator's option).
+    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+        Self {
+            planner: Planner::new(planner_cfg),
+            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
+            waypoints,
+        }
+    }
+
+    /// The reference path in use (None until the first cycle, without one given).
+    pub fn waypoints(&self) -> Option<&[[f64; 3]]> {
+        self.waypoints.as_deref()
+    }
+
+    /// One cycle: `scan` (body frame) at state `x` (time `t_s`) → segments → `Planner::step`.
+    /// The cycle's setpoint is left at rest at the state; the caller fills in the one it sends.
+    pub fn cycle(&mut self, x: State, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Cycle {
+        let wps = self
+            .waypoints
+            .get_or_insert_with(|| vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
+        let pose = ScanPose {
+            p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
+            euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
+        };
+        let segments = self.extractor.extract(scan, &pose).to_vec();
+        let output = self.planner.step(&PlannerInput {
+            state: x,
+            segments: &segments,
+            reference: wps,
+            time_s: t_s,
+            clock,
+        });
+        Cycle {
+            t_s,
+            state: x,
+            scan: scan.clone(),
+            segments,
+            output,
+            setpoint: Setpoint::at_rest(&x),
+        }
+    }
+}
