@@ -107,7 +107,9 @@ fn hand_assembled_stream_decodes_to_known_points() {
     );
     assert_eq!(d.stats.skipped_bytes, 1);
 
-    let mut asm = RevolutionAssembler::new();
+    // Three nodes a turn, up to 180° apart: loose integrity limits for this hand-made stream.
+    let mut asm =
+        RevolutionAssembler::with_limits(morphoplan::lidar::rplidar::Integrity::new(3, 200.0));
     let scans: Vec<_> = nodes(&events)
         .iter()
         .filter_map(|n| asm.push(n, 0.0))

@@ -441,6 +441,16 @@ pub struct LidarConfig {
     /// Serial line rate for `rplidar:` sources without an explicit `:baud`, bit/s (A1/A2:
     /// 115200, A3/S1: 256000, S2/S3: 1000000). Default 115200; [9600, 4000000].
     pub baud: u32,
+
+    // Revolution integrity: a live device's revolutions that fail these are rejected,
+    // counted and logged, never planned on.
+    /// Fewest measurements (returns or not) a revolution must hold. Default 100; [1, 20000].
+    pub min_points_per_turn: usize,
+    /// Largest angular gap between consecutive measurements of a revolution, degrees: a hole
+    /// in the scan reads as free space, and at 1.2 m, 10° is 0.21 m of wall. Also the largest
+    /// step from one measurement to the next before a node is held as implausible until the
+    /// next one confirms it. Default 10; (0, 360].
+    pub max_gap_deg: f64,
 }
 
 /// RPLIDAR measurement mode of `lidar.scan_mode`.
@@ -470,6 +480,8 @@ impl Default for LidarConfig {
             flip: false,
             scan_mode: ScanMode::Auto,
             baud: 115_200,
+            min_points_per_turn: 100,
+            max_gap_deg: 10.0,
         }
     }
 }
@@ -501,6 +513,18 @@ impl LidarConfig {
         );
         c.within("mount_yaw_deg", self.mount_yaw_deg, -360.0, 360.0);
         c.within_int("baud", u64::from(self.baud), 9_600, 4_000_000);
+        c.within_int(
+            "min_points_per_turn",
+            self.min_points_per_turn as u64,
+            1,
+            20_000,
+        );
+        c.rule(
+            self.max_gap_deg > 0.0 && self.max_gap_deg <= 360.0,
+            "max_gap_deg",
+            self.max_gap_deg,
+            "must be in (0, 360]",
+        );
     }
 }
 
@@ -663,6 +687,21 @@ pub struct LinkConfig {
     /// Our MAVLink system id (the vehicle's: PX4 SITL is 1); the component is 191
     /// (MAV_COMP_ID_ONBOARD_COMPUTER). Default 1; [1, 255].
     pub system_id: u64,
+
+    // Autonomy is opt-in: by default the daemon never changes the autopilot's mode or arms.
+    /// Request OFFBOARD after `offboard_warmup_s` of streaming (once per run: never again after
+    /// the pilot or a failsafe left it). Without `arm`, only when the vehicle is armed and in
+    /// the air. Default false: the pilot engages OFFBOARD.
+    pub request_offboard: bool,
+    /// Arm the vehicle once it is in OFFBOARD (also on the ground: it then takes off to the
+    /// plan). Default false: the daemon never arms.
+    pub arm: bool,
+    /// No HEARTBEAT from the autopilot for this long: it is lost; hold and warn, s.
+    /// Default 3; [1.5, 30].
+    pub heartbeat_timeout_s: f64,
+    /// DO_SET_MODE and ARM are each sent at most this many times, then the daemon reports that
+    /// the autopilot refused and stops asking. Default 5; [1, 50].
+    pub command_retries: u64,
 }
 
 impl Default for LinkConfig {
@@ -675,6 +714,10 @@ impl Default for LinkConfig {
             telemetry_timeout_s: 0.5,
             actuator_rate_hz: 10.0,
             system_id: 1,
+            request_offboard: false,
+            arm: false,
+            heartbeat_timeout_s: 3.0,
+            command_retries: 5,
         }
     }
 }
@@ -689,6 +732,8 @@ impl LinkConfig {
         c.within("telemetry_timeout_s", self.telemetry_timeout_s, 0.05, 5.0);
         c.within("actuator_rate_hz", self.actuator_rate_hz, 1.0, 50.0);
         c.within_int("system_id", self.system_id, 1, 255);
+        c.within("heartbeat_timeout_s", self.heartbeat_timeout_s, 1.5, 30.0);
+        c.within_int("command_retries", self.command_retries, 1, 50);
     }
 }
 
@@ -701,6 +746,11 @@ pub struct SafetyConfig {
     pub fallback_after_failures: usize,
     /// Deceleration of the braking plan, m/s². Default 1.0; > 0.
     pub brake_decel_mps2: f64,
+
+    /// The daemon's newest complete LiDAR revolution older than this: flying on it would be
+    /// flying blind, so the old plan stops at once and the vehicle brakes to a hold, s.
+    /// Default 0.3; [0.05, 5].
+    pub scan_timeout_s: f64,
 }
 
 impl Default for SafetyConfig {
@@ -708,6 +758,7 @@ impl Default for SafetyConfig {
         Self {
             fallback_after_failures: 3,
             brake_decel_mps2: 1.0,
+            scan_timeout_s: 0.3,
         }
     }
 }
@@ -722,6 +773,7 @@ impl SafetyConfig {
             100,
         );
         c.positive("brake_decel_mps2", self.brake_decel_mps2);
+        c.within("scan_timeout_s", self.scan_timeout_s, 0.05, 5.0);
     }
 }
 

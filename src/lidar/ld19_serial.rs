@@ -24,7 +24,7 @@ impl Protocol for Ld19Decoder {
 /// Starts an LD19 transport on `cfg.path` (`cfg.scan_mode` is ignored).
 ///
 /// # Errors
-/// Only when the OS refuses a thread.
-pub fn spawn(cfg: SerialConfig, epoch: Instant) -> std::io::Result<SerialLidar> {
+/// As [`SerialLidar::spawn`]: the device cannot be opened now, or no thread.
+pub fn spawn(cfg: SerialConfig, epoch: Instant) -> Result<SerialLidar, SerialError> {
     SerialLidar::spawn_protocol::<Ld19Decoder>(cfg, epoch)
 }

@@ -12,7 +12,7 @@
 //!
 //! [`Decoder`] turns device bytes into [`Event`]s and resynchronizes after garbage;
 //! [`RevolutionAssembler`] turns measurement nodes into one [`crate::perception::Scan`] per
-//! revolution, split on the start flag. Angles stay as the device reports them: degrees
+//! whole revolution, split where the angles cover the turn. Angles stay as the device reports them: degrees
 //! clockwise in the sensor frame, converted to radians only in the assembler.
 
 pub mod assembler;
@@ -22,7 +22,7 @@ pub mod node;
 pub mod request;
 pub mod response;
 
-pub use assembler::RevolutionAssembler;
+pub use assembler::{AssemblyStats, Integrity, Rejection, RevolutionAssembler};
 pub use decoder::{Decoder, DecoderStats, Event};
 pub use node::Node;
 pub use request::{Request, RequestDecoder};

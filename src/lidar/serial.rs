@@ -13,11 +13,12 @@ mod rplidar;
 mod session;
 
 use crate::config::ScanMode;
+use crate::lidar::rplidar::{AssemblyStats, Integrity};
 use crate::perception::Scan;
 use rplidar::Rplidar;
 use session::{session, Outlet};
 pub(crate) use session::{Port, Protocol};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -63,6 +64,54 @@ pub struct SerialConfig {
     /// Revolutions buffered for a slow reader; the oldest are not kept beyond this (newer
     /// revolutions are dropped and counted while it is full).
     pub channel_capacity: usize,
+    /// What a revolution must satisfy to be delivered (`lidar.min_points_per_turn`,
+    /// `lidar.max_gap_deg`).
+    pub integrity: Integrity,
+}
+
+/// Counts shared with the reader: revolutions delivered and rejected, sessions opened.
+#[derive(Debug, Default)]
+pub struct LidarStats {
+    revolutions: AtomicU64,
+    rejected: AtomicU64,
+    implausible_nodes: AtomicU64,
+    sessions: AtomicU64,
+}
+
+/// A snapshot of [`LidarStats`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LidarCounts {
+    pub revolutions: u64,
+    pub rejected: u64,
+    pub implausible_nodes: u64,
+    /// Sessions opened: 1 + reconnects.
+    pub sessions: u64,
+}
+
+impl LidarStats {
+    pub(crate) fn note_session(&self) {
+        self.sessions.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub(crate) fn note_rejection(&self) {
+        self.rejected.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// A revolution was delivered; `a` holds the session's assembler counts.
+    pub(crate) fn note_revolution(&self, a: &AssemblyStats) {
+        self.revolutions.fetch_add(1, Ordering::Relaxed);
+        self.implausible_nodes
+            .fetch_max(a.implausible_nodes, Ordering::Relaxed);
+    }
+
+    pub fn counts(&self) -> LidarCounts {
+        LidarCounts {
+            revolutions: self.revolutions.load(Ordering::Relaxed),
+            rejected: self.rejected.load(Ordering::Relaxed),
+            implausible_nodes: self.implausible_nodes.load(Ordering::Relaxed),
+            sessions: self.sessions.load(Ordering::Relaxed),
+        }
+    }
 }
 
 impl SerialConfig {
@@ -77,6 +126,7 @@ impl SerialConfig {
             backoff_min: Duration::from_millis(100),
             backoff_max: Duration::from_secs(5),
             channel_capacity: 16,
+            integrity: Integrity::default(),
         }
     }
 }
@@ -85,6 +135,7 @@ impl SerialConfig {
 /// [`SerialLidar::stop`] (dropping it stops it too).
 pub struct SerialLidar {
     rx: Receiver<Scan>,
+    stats: Arc<LidarStats>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
 }
@@ -94,8 +145,10 @@ impl SerialLidar {
     /// receipt of each revolution's first node (monotonic).
     ///
     /// # Errors
-    /// Only when the OS refuses a thread; device problems are retried, not returned.
-    pub fn spawn(cfg: SerialConfig, epoch: Instant) -> std::io::Result<Self> {
+    /// [`SerialError::Open`] when the device cannot be opened now (a missing path, no
+    /// permission): a device that is not there at start is an error, not something to wait
+    /// for. Later losses are retried. [`SerialError::Io`] when the OS refuses a thread.
+    pub fn spawn(cfg: SerialConfig, epoch: Instant) -> Result<Self, SerialError> {
         Self::spawn_protocol::<Rplidar>(cfg, epoch)
     }
 
@@ -103,22 +156,35 @@ impl SerialLidar {
     /// backoff; stamps as in [`SerialLidar::spawn`].
     ///
     /// # Errors
-    /// Only when the OS refuses a thread.
+    /// As [`SerialLidar::spawn`].
     pub(crate) fn spawn_protocol<P: Protocol + 'static>(
         cfg: SerialConfig,
         epoch: Instant,
-    ) -> std::io::Result<Self> {
+    ) -> Result<Self, SerialError> {
+        drop(session::Port::open(&cfg)?);
         let (tx, rx) = mpsc::sync_channel(cfg.channel_capacity.max(1));
         let stop = Arc::new(AtomicBool::new(false));
-        let flag = stop.clone();
+        let stats = Arc::new(LidarStats::default());
+        let (flag, counts) = (stop.clone(), stats.clone());
         let thread = std::thread::Builder::new()
             .name(P::THREAD.into())
-            .spawn(move || supervise::<P>(&cfg, epoch, &tx, &flag))?;
+            .spawn(move || supervise::<P>(&cfg, epoch, &tx, &flag, &counts))?;
         Ok(Self {
             rx,
+            stats,
             stop,
             thread: Some(thread),
         })
+    }
+
+    /// The transport's counts so far.
+    pub fn counts(&self) -> LidarCounts {
+        self.stats.counts()
+    }
+
+    /// Asks the thread to stop without waiting for it (it leaves the device idle when it can).
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
     }
 
     /// The next revolution, waiting at most `timeout`.
@@ -154,17 +220,22 @@ fn supervise<P: Protocol>(
     epoch: Instant,
     tx: &SyncSender<Scan>,
     stop: &AtomicBool,
+    stats: &LidarStats,
 ) {
     let mut backoff = cfg.backoff_min;
     while !stop.load(Ordering::Relaxed) {
-        let mut out = Outlet::new(tx, epoch);
+        let mut out = Outlet::new(tx, epoch, stats);
         match session::<P>(cfg, stop, &mut out) {
             Ok(()) => return,
             Err(e) => {
                 if out.delivered {
                     backoff = cfg.backoff_min;
                 }
-                warn!(path = %cfg.path, error = %e, ?backoff, "lidar: session ended, reconnecting");
+                warn!(
+                    "lidar {}: {e}; no scans until it is back, reconnecting in {} ms",
+                    cfg.path,
+                    backoff.as_millis()
+                );
             }
         }
         sleep_unless_stopped(backoff, stop);

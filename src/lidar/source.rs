@@ -14,8 +14,8 @@
 //! Every source yields scans in the sensor frame (angles clockwise, radians, as the device
 //! reports them); [`to_body_frame`] applies the mount yaw and flip of `[lidar]`.
 
-use super::rplidar::{Decoder, Event, RevolutionAssembler};
-use super::serial::{SerialConfig, SerialLidar};
+use super::rplidar::{Decoder, Event, Integrity, RevolutionAssembler};
+use super::serial::{LidarCounts, SerialConfig, SerialError, SerialLidar};
 use super::{ld19, ld19_serial};
 use crate::config::LidarConfig;
 use crate::perception::{read_scans_csv, Scan};
@@ -47,6 +47,19 @@ pub enum SourceError {
     },
     #[error("no revolution from {path} for {waited_s} s")]
     Silent { path: String, waited_s: u64 },
+    /// A live device that cannot be opened at start (missing path, no permission).
+    #[error("LiDAR: {0}")]
+    Device(#[from] SerialError),
+}
+
+/// What a bounded wait for a revolution gave.
+#[derive(Debug)]
+pub enum Next {
+    Scan(Scan),
+    /// Nothing within the wait (a live device only).
+    Timeout,
+    /// The end of a file, or the transport ended.
+    End,
 }
 
 /// A parsed source string.
@@ -124,6 +137,33 @@ pub enum ScanStream {
 }
 
 impl ScanStream {
+    /// The next revolution, waiting at most `wait` for a live device (a file answers at once).
+    pub fn next_within(&mut self, wait: Duration) -> Next {
+        match self {
+            ScanStream::Buffered(q) => q.pop_front().map_or(Next::End, Next::Scan),
+            ScanStream::Live { lidar, .. } => match lidar.recv_timeout(wait) {
+                Ok(s) => Next::Scan(s),
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Next::End,
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Next::Timeout,
+            },
+        }
+    }
+
+    /// A live device's counts (None for a file).
+    pub fn counts(&self) -> Option<LidarCounts> {
+        match self {
+            ScanStream::Live { lidar, .. } => Some(lidar.counts()),
+            ScanStream::Buffered(_) => None,
+        }
+    }
+
+    /// Asks a live device's thread to stop, without waiting for it.
+    pub fn request_stop(&self) {
+        if let ScanStream::Live { lidar, .. } = self {
+            lidar.request_stop();
+        }
+    }
+
     /// The next revolution; `Ok(None)` at the end of a file.
     ///
     /// # Errors
@@ -151,21 +191,21 @@ impl LidarSource {
     pub fn open(&self, cfg: &LidarConfig, epoch: Instant) -> Result<ScanStream, SourceError> {
         match self {
             LidarSource::Rplidar { path, baud } => {
-                let sc = SerialConfig::new(path, baud.unwrap_or(cfg.baud), cfg.scan_mode);
-                live(path, SerialLidar::spawn(sc, epoch))
+                let mut sc = SerialConfig::new(path, baud.unwrap_or(cfg.baud), cfg.scan_mode);
+                sc.integrity = integrity(cfg);
+                live(path, SerialLidar::spawn(sc, epoch)?)
             }
             LidarSource::Ld19 { path, baud } => {
-                let sc = SerialConfig::new(path, baud.unwrap_or(ld19::BAUD), cfg.scan_mode);
-                live(path, ld19_serial::spawn(sc, epoch))
+                let mut sc = SerialConfig::new(path, baud.unwrap_or(ld19::BAUD), cfg.scan_mode);
+                sc.integrity = integrity(cfg);
+                live(path, ld19_serial::spawn(sc, epoch)?)
             }
             LidarSource::RplidarCapture(p) => {
                 let bytes = std::fs::read(p).map_err(|source| SourceError::Io {
                     path: p.clone(),
                     source,
                 })?;
-                Ok(ScanStream::Buffered(
-                    decode_capture(&bytes, cfg.rate_hz).into(),
-                ))
+                Ok(ScanStream::Buffered(decode_capture(&bytes, cfg).into()))
             }
             LidarSource::Csv(p) => Ok(ScanStream::Buffered(read_scans_csv(p)?.into())),
             LidarSource::Replay(p) => {
@@ -184,13 +224,14 @@ impl LidarSource {
     }
 }
 
-/// The stream of a live device on `path` once its thread is `spawned`; the stream calls the
-/// device silent after 10 s without a revolution.
-fn live(path: &str, spawned: std::io::Result<SerialLidar>) -> Result<ScanStream, SourceError> {
-    let lidar = spawned.map_err(|source| SourceError::Io {
-        path: path.into(),
-        source,
-    })?;
+/// The integrity rules of `[lidar]`.
+pub fn integrity(cfg: &LidarConfig) -> Integrity {
+    Integrity::new(cfg.min_points_per_turn, cfg.max_gap_deg)
+}
+
+/// The stream of a live device on `path`; [`ScanStream::next_scan`] calls the device silent
+/// after 10 s without a revolution.
+fn live(path: &str, lidar: SerialLidar) -> Result<ScanStream, SourceError> {
     Ok(ScanStream::Live {
         lidar,
         path: path.to_string(),
@@ -198,11 +239,13 @@ fn live(path: &str, spawned: std::io::Result<SerialLidar>) -> Result<ScanStream,
     })
 }
 
-/// Decodes raw serial bytes into revolutions stamped `index / rate_hz`.
-pub fn decode_capture(bytes: &[u8], rate_hz: f64) -> Vec<Scan> {
+/// Decodes raw serial bytes into whole revolutions (`[lidar]` integrity rules) stamped
+/// `index / lidar.rate_hz`.
+pub fn decode_capture(bytes: &[u8], cfg: &LidarConfig) -> Vec<Scan> {
+    let rate_hz = cfg.rate_hz;
     let mut events = Vec::new();
     Decoder::new().feed(bytes, &mut events);
-    let mut asm = RevolutionAssembler::new();
+    let mut asm = RevolutionAssembler::with_limits(integrity(cfg));
     let mut scans = Vec::new();
     for e in &events {
         if let Event::Node(n) = e {

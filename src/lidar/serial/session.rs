@@ -2,13 +2,13 @@
 //! ready the device, then read, decode and assemble revolutions until told to stop.
 
 use super::{SerialConfig, SerialError};
-use crate::lidar::rplidar::{Node, RevolutionAssembler};
+use crate::lidar::rplidar::{Node, Rejection, RevolutionAssembler};
 use crate::perception::Scan;
 use serialport::SerialPort;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError};
 use std::time::{Duration, Instant};
-use tracing::debug;
+use tracing::{debug, warn};
 
 /// What differs between the devices on this transport: how the device is readied, how its
 /// bytes decode into measurement nodes, and how it is left. Each session gets a fresh value.
@@ -37,7 +37,7 @@ pub(crate) struct Port {
 
 impl Port {
     /// Opens the port with a short read timeout.
-    fn open(cfg: &SerialConfig) -> Result<Self, SerialError> {
+    pub(super) fn open(cfg: &SerialConfig) -> Result<Self, SerialError> {
         let device = serialport::new(&cfg.path, cfg.baud)
             .timeout(Duration::from_millis(20))
             .open()
@@ -70,16 +70,22 @@ impl Port {
 pub(super) struct Outlet<'a> {
     tx: &'a SyncSender<Scan>,
     epoch: Instant,
+    stats: &'a super::LidarStats,
     /// Whether a revolution reached the reader in this session.
     pub(super) delivered: bool,
     dropped: u64,
 }
 
 impl<'a> Outlet<'a> {
-    pub(super) fn new(tx: &'a SyncSender<Scan>, epoch: Instant) -> Self {
+    pub(super) fn new(
+        tx: &'a SyncSender<Scan>,
+        epoch: Instant,
+        stats: &'a super::LidarStats,
+    ) -> Self {
         Self {
             tx,
             epoch,
+            stats,
             delivered: false,
             dropped: 0,
         }
@@ -103,6 +109,40 @@ impl<'a> Outlet<'a> {
     }
 }
 
+/// Rejected revolutions are logged at most once a second, with the session's counts.
+#[derive(Default)]
+struct Rejections {
+    last: Option<Instant>,
+    since: u64,
+}
+
+impl Rejections {
+    fn report(&mut self, cfg: &SerialConfig, r: Rejection, asm: &RevolutionAssembler) {
+        self.since += 1;
+        if self
+            .last
+            .is_some_and(|t| t.elapsed() < Duration::from_secs(1))
+        {
+            return;
+        }
+        let s = &asm.stats;
+        let why = match r {
+            Rejection::TooFewPoints { points } => format!("only {points} measurements"),
+            Rejection::Gap { gap_deg } => format!("a {gap_deg:.1}° gap"),
+        };
+        warn!(
+            path = %cfg.path,
+            rejected = self.since,
+            delivered = s.revolutions,
+            implausible_nodes = s.implausible_nodes,
+            stray_start_flags = s.stray_start_flags,
+            "lidar: revolution rejected ({why}): not planned on"
+        );
+        self.last = Some(Instant::now());
+        self.since = 0;
+    }
+}
+
 /// One session: open, ready, stream until stopped or the reader is gone, leave idle.
 ///
 /// # Errors
@@ -113,6 +153,7 @@ pub(super) fn session<P: Protocol>(
     out: &mut Outlet,
 ) -> Result<(), SerialError> {
     let mut port = Port::open(cfg)?;
+    out.stats.note_session();
     let mut protocol = P::default();
     protocol.start(&mut port, cfg)?;
     let result = stream(&mut port, &mut protocol, cfg, stop, out);
@@ -129,9 +170,10 @@ fn stream<P: Protocol>(
     stop: &AtomicBool,
     out: &mut Outlet,
 ) -> Result<(), SerialError> {
-    let mut asm = RevolutionAssembler::new();
+    let mut asm = RevolutionAssembler::with_limits(cfg.integrity);
     let mut nodes = Vec::new();
     let mut last_revolution = Instant::now();
+    let mut warned = Rejections::default();
     while !stop.load(Ordering::Relaxed) {
         nodes.clear();
         protocol.feed(port.read()?, &mut nodes);
@@ -141,8 +183,13 @@ fn stream<P: Protocol>(
         let now_s = out.epoch.elapsed().as_secs_f64();
         for n in &nodes {
             let Some(scan) = asm.push(n, now_s) else {
+                if let Some(r) = asm.take_rejection() {
+                    out.stats.note_rejection();
+                    warned.report(cfg, r, &asm);
+                }
                 continue;
             };
+            out.stats.note_revolution(&asm.stats);
             last_revolution = Instant::now();
             if !out.deliver(scan) {
                 return Ok(());

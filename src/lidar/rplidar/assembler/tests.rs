@@ -1,0 +1,196 @@
+use super::*;
+
+fn node(angle_deg: f64, mm: u32, start: bool) -> Node {
+    Node {
+        angle_q6: (angle_deg * 64.0).round() as u16 % FULL_TURN_Q6,
+        dist_q2: mm * 4,
+        quality: 10,
+        start,
+    }
+}
+
+/// `turns` clean turns of `n` nodes each, the first of each flagged; range = 1000 + index mm.
+fn turns(n: usize, turns: usize) -> Vec<Node> {
+    (0..turns * n)
+        .map(|k| {
+            node(
+                (k % n) as f64 * 360.0 / n as f64,
+                1000 + (k % n) as u32,
+                k % n == 0,
+            )
+        })
+        .collect()
+}
+
+fn feed(a: &mut RevolutionAssembler, nodes: &[Node]) -> Vec<Scan> {
+    nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| a.push(n, i as f64))
+        .collect()
+}
+
+fn loose() -> Integrity {
+    Integrity::new(3, 200.0)
+}
+
+#[test]
+fn splits_on_the_turn_and_drops_the_partial_head() {
+    let mut a = RevolutionAssembler::with_limits(loose());
+    let stream = [
+        node(300.0, 1, false), // before the first start: dropped
+        node(0.0, 1000, true),
+        node(90.0, 0, false), // no return: kept as range 0
+        node(180.0, 2000, false),
+        node(270.0, 1200, false),
+        node(1.0, 1500, true),
+    ];
+    let scans = feed(&mut a, &stream);
+    assert_eq!(scans.len(), 1);
+    let s = &scans[0];
+    assert_eq!(s.stamp_s, 1.0);
+    assert_eq!(s.ranges_m, vec![1.0, 0.0, 2.0, 1.2]);
+    assert!((s.angles_rad[2] - std::f64::consts::PI).abs() < 1e-12);
+    assert_eq!(s.quality.as_deref(), Some(&[10u8, 10, 10, 10][..]));
+}
+
+#[test]
+fn a_start_flag_without_a_wrap_is_not_a_new_revolution() {
+    // GIVEN two clean turns of 360 nodes with a stray start flag at 120° in the first
+    let mut stream = turns(360, 3);
+    stream[120].start = true;
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    // THEN two whole revolutions (the third is still open), the flag counted
+    assert_eq!(scans.len(), 2);
+    assert!(scans.iter().all(|s| s.ranges_m.len() == 360));
+    assert_eq!(a.stats.stray_start_flags, 1);
+}
+
+#[test]
+fn a_revolution_is_complete_when_its_angles_cover_the_turn_without_a_flag() {
+    // GIVEN turns whose start flags (after the first) were lost
+    let mut stream = turns(200, 3);
+    for n in stream.iter_mut().skip(1) {
+        n.start = false;
+    }
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    assert_eq!(scans.len(), 2);
+    assert!(scans.iter().all(|s| s.ranges_m.len() == 200));
+}
+
+#[test]
+fn implausible_nodes_are_dropped_and_the_turn_stays_whole() {
+    // GIVEN a clean turn with a phantom 5° ahead (within the gap) and one 180° away
+    let clean = turns(360, 2);
+    let mut stream = clean[..100].to_vec();
+    stream.push(node(104.0, 110, false)); // phantom at 0.11 m, just ahead
+    stream.extend_from_slice(&clean[100..200]);
+    stream.push(node(20.0, 110, true)); // phantom far away, with a start flag
+    stream.extend_from_slice(&clean[200..]);
+    stream.push(node(0.5, 1000, true));
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    let first = &scans[0];
+    assert_eq!(first.ranges_m.len(), 360);
+    assert!(
+        first.ranges_m.iter().all(|&r| r >= 1.0),
+        "a phantom got through"
+    );
+    assert_eq!(a.stats.implausible_nodes, 2);
+}
+
+#[test]
+fn a_gap_or_too_few_points_rejects_the_revolution_and_is_counted() {
+    // GIVEN a turn missing 20° of nodes, then a turn of 60 nodes (6° apart)
+    let mut stream: Vec<Node> = turns(360, 1)
+        .into_iter()
+        .filter(|n| !(3200..4480).contains(&n.angle_q6))
+        .collect();
+    stream.extend(turns(60, 1));
+    stream.extend(turns(360, 1));
+    let mut a = RevolutionAssembler::new();
+    assert!(feed(&mut a, &stream).is_empty());
+    assert_eq!(
+        (a.stats.gaps, a.stats.too_few_points),
+        (1, 1),
+        "{:?}",
+        a.stats
+    );
+    assert_eq!(
+        a.take_rejection(),
+        Some(Rejection::TooFewPoints { points: 60 })
+    );
+}
+
+#[test]
+fn a_corrupted_byte_stream_gives_only_whole_revolutions() {
+    // GIVEN the emulator's standard-node stream of 40 turns with 2 % of the bytes replaced
+    // (byte-level: each node is 5 bytes, so ~10 % of the nodes are hit)
+    use crate::lidar::emulator::frames::{revolution_nodes, FrameStream, StreamKind};
+    use crate::lidar::rplidar::{Decoder, Event};
+    let scan = Scan {
+        stamp_s: 0.0,
+        angles_rad: (0..400)
+            .map(|i| f64::from(i) * std::f64::consts::TAU / 400.0)
+            .collect(),
+        ranges_m: (0..400).map(|i| 1.0 + f64::from(i) * 0.001).collect(),
+        quality: None,
+    };
+    let truth = revolution_nodes(&scan);
+    let mut fs = FrameStream::default();
+    fs.push_revolution(&scan);
+    let d = crate::lidar::rplidar::Descriptor::multiple(
+        5,
+        crate::lidar::rplidar::AnswerType::Measurement,
+    );
+    let mut bytes = d.encode().to_vec();
+    for _ in 0..400 * 40 {
+        fs.next_frame(StreamKind::Standard, &mut bytes);
+    }
+    let mut rng = crate::sim::Rng::new(7);
+    for b in bytes.iter_mut().skip(7) {
+        if rng.uniform() < 0.02 {
+            *b = (rng.uniform() * 256.0) as u8;
+        }
+    }
+    let mut events = Vec::new();
+    Decoder::new().feed(&bytes, &mut events);
+    let mut a = RevolutionAssembler::new();
+    let mut scans = Vec::new();
+    for e in &events {
+        if let Event::Node(n) = e {
+            scans.extend(a.push(n, 0.0));
+        }
+    }
+    // THEN revolutions come out, each whole, and hardly any return is a phantom: out of
+    // angular order (no true node within 1°) or nearer than any wall (the walls are ≥ 1 m
+    // away). A corrupted distance at a true angle cannot be told from a true one: standard
+    // nodes carry no checksum, so only ~5 % of those (the ones below 0.9 m) count here.
+    assert!(
+        scans.len() >= 10,
+        "{} revolutions, {:?}",
+        scans.len(),
+        a.stats
+    );
+    let mut phantoms = 0;
+    for s in &scans {
+        assert!(s.ranges_m.len() >= 100);
+        for (ang, r) in s.angles_rad.iter().zip(&s.ranges_m) {
+            let q6 = (ang.to_degrees() * 64.0).round() as i64;
+            let on_the_turn = truth
+                .iter()
+                .any(|t| (i64::from(t.angle_q6) - q6).abs() <= 64);
+            phantoms += usize::from(!on_the_turn || (*r > 0.0 && *r < 0.9));
+        }
+    }
+    let total: usize = scans.iter().map(|s| s.ranges_m.len()).sum();
+    assert!(
+        phantoms * 200 < total,
+        "{phantoms} phantoms in {total}, {:?}",
+        a.stats
+    );
+    assert!(a.stats.implausible_nodes > 100, "{:?}", a.stats);
+}
