@@ -70,16 +70,20 @@ enum Command {
         #[arg(long, conflicts_with = "all")]
         record: Option<PathBuf>,
     },
-    /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink
-    /// (offboard: heartbeat, setpoint stream, OFFBOARD, arm, joint via DO_SET_ACTUATOR).
-    /// Ctrl-C or --duration ends it: the autopilot is asked to hold (AUTO.LOITER).
+    /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink.
+    /// By default it never changes the autopilot's mode or arms: it streams setpoints that
+    /// follow the vehicle until the pilot engages OFFBOARD (opt in with link.request_offboard
+    /// and link.arm). Ctrl-C, SIGTERM or --duration end it (a hold mode is asked for only
+    /// while the daemon holds OFFBOARD); a second Ctrl-C exits at once. Exit 0 on a clean
+    /// stop, 1 after a fault, 2 on bad input.
     Run {
         /// rplidar:/dev/ttyUSB0[:baud], ld19:/dev/ttyUSB0[:baud], rplidar-capture:FILE,
         /// replay:LOG.mcap or csv:SCAN.csv (files play at lidar.rate_hz).
         #[arg(long)]
         lidar: String,
-        /// udp-listen:ADDR:PORT (PX4 SITL's onboard link sends to 14540) or udp:HOST:PORT.
-        #[arg(long, default_value = "udp-listen:0.0.0.0:14540")]
+        /// udpin:HOST:PORT (listen: PX4 SITL's onboard link sends to 14540), udpout:HOST:PORT
+        /// (send there) or serial:/dev/ttyX:BAUD (a TELEM port, e.g. serial:/dev/ttyS1:921600).
+        #[arg(long, default_value = "udpin:0.0.0.0:14540")]
         mavlink: String,
         /// Config file (default: the built-in defaults).
         #[arg(long)]
@@ -278,15 +282,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             if let Some(d) = duration {
                 anyhow::ensure!(d.is_finite() && d > 0.0, "--duration {d}: must be > 0 s");
             }
+            let config = load_config(config.as_ref())?;
+            cli::init_logging(&config.log.level);
             cli::run::run(&cli::run::RunArgs {
                 lidar: &lidar,
                 mavlink: &mavlink,
-                config: load_config(config.as_ref())?,
+                config,
                 record: record.as_deref(),
                 reference: reference.as_deref(),
                 duration_s: duration,
-            })?;
-            Ok(ExitCode::SUCCESS)
+            })
         }
         Command::Sitl {
             scenario,

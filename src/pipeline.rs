@@ -39,6 +39,8 @@ pub struct PlanStage {
     extractor: SegmentExtractor,
     /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
     waypoints: Option<Vec<[f64; 3]>>,
+    /// Whether the waypoints were given (else they are the hold point, see [`Self::rehome`]).
+    given: bool,
 }
 
 impl PlanStage {
@@ -47,7 +49,16 @@ impl PlanStage {
         Self {
             planner: Planner::new(planner_cfg),
             extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
+            given: waypoints.is_some(),
             waypoints,
+        }
+    }
+
+    /// Without a given reference path, hold where the vehicle is at `x` from now on (a new
+    /// OFFBOARD session: the vehicle must not fly back to where it was first seen).
+    pub fn rehome(&mut self, x: &State) {
+        if !self.given {
+            self.waypoints = Some(vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
         }
     }
 

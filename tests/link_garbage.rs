@@ -6,7 +6,10 @@ use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
 use morphoplan::daemon::companion::LinkStage;
 use morphoplan::link::codec::{self, Framer};
-use morphoplan::link::udp::{Endpoint, UdpLink};
+use morphoplan::link::peer::PeerLock;
+use morphoplan::link::stream::StreamDecoder;
+use morphoplan::link::udp::UdpLink;
+use morphoplan::link::Endpoint;
 use morphoplan::link::Offboard;
 use morphoplan::model::hover_state;
 use morphoplan::sim::autopilot::SimAutopilot;
@@ -42,6 +45,31 @@ fn valid_stream() -> Vec<u8> {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn a_serial_stream_in_any_split_with_noise_keeps_its_whole_frames(
+        noise in proptest::collection::vec(any::<u8>(), 0..64),
+        cuts in proptest::collection::vec(1usize..40, 1..30),
+    ) {
+        // GIVEN noise, then runs of four valid frames WHEN fed in random pieces THEN every
+        // frame decodes: a false frame start in the noise only delays the frames behind it
+        // until its claimed length (at most 280 bytes) has arrived.
+        let mut bytes = noise.clone();
+        for _ in 0..4 {
+            bytes.extend(valid_stream());
+        }
+        let mut d = StreamDecoder::new();
+        let mut out = Vec::new();
+        let mut at = 0;
+        for c in cuts.iter().cycle() {
+            let end = (at + c).min(bytes.len());
+            d.feed(&bytes[at..end], &mut out);
+            at = end;
+            if at == bytes.len() { break; }
+        }
+        let whole = codec::decode_datagram(&valid_stream()).len();
+        prop_assert!(out.len() >= 2 * whole, "{} of {}", out.len(), 4 * whole);
+    }
 
     #[test]
     fn random_datagrams_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
@@ -116,9 +144,9 @@ proptest! {
 
 #[test]
 fn garbage_over_a_real_socket_is_counted_and_ignored() {
-    let mut rx = UdpLink::open(&Endpoint::Listen(([127, 0, 0, 1], 0).into())).unwrap();
-    let tx = UdpLink::open(&Endpoint::Connect(rx.local_addr().unwrap().to_string())).unwrap();
-    let mut stage = LinkStage::new(&Config::default());
+    let mut rx = UdpLink::open(&Endpoint::UdpIn(([127, 0, 0, 1], 0).into())).unwrap();
+    let tx = UdpLink::open(&Endpoint::UdpOut(rx.local_addr().unwrap().to_string())).unwrap();
+    let mut stage = LinkStage::new(&Config::default(), PeerLock::learning());
     let junk: [&[u8]; 4] = [
         b"",
         b"\xfd",
@@ -130,8 +158,8 @@ fn garbage_over_a_real_socket_is_counted_and_ignored() {
     }
     tx.send(&valid_stream()).unwrap();
     let mut n = 0;
-    while let Some(d) = rx.recv_timeout(Duration::from_secs(5)).unwrap() {
-        stage.receive(d, 0.1);
+    while let Some((d, from)) = rx.recv_timeout(Duration::from_secs(5)).unwrap() {
+        stage.receive_datagram(d, from, 0.1);
         n += 1;
         if n == 5 {
             break;
@@ -142,5 +170,46 @@ fn garbage_over_a_real_socket_is_counted_and_ignored() {
     assert!(
         stage.offboard().target().is_some(),
         "the valid datagram after the junk was read"
+    );
+}
+
+#[test]
+fn after_the_autopilot_is_heard_only_its_address_is_read_and_answered() {
+    // GIVEN a companion on udpin, the autopilot and a flood (another port) sending to it
+    let mut rx = UdpLink::open(&Endpoint::UdpIn(([127, 0, 0, 1], 0).into())).unwrap();
+    let to = rx.local_addr().unwrap().to_string();
+    let ap = UdpLink::open(&Endpoint::UdpOut(to.clone())).unwrap();
+    let flood = UdpLink::open(&Endpoint::UdpOut(to)).unwrap();
+    let mut stage = LinkStage::new(&Config::default(), PeerLock::learning());
+    ap.send(&valid_stream()).unwrap();
+    let mut f = Framer::new(9, 1);
+    let fake = f.frame(&codec::autopilot_heartbeat(
+        codec::px4_custom_mode(4, 3),
+        true,
+    ));
+    for _ in 0..20 {
+        flood.send(&fake).unwrap();
+        flood.send(b"junk").unwrap();
+    }
+    let mut n = 0;
+    while let Some((d, from)) = rx.recv_timeout(Duration::from_secs(5)).unwrap() {
+        stage.receive_datagram(d, from, 0.1);
+        n += 1;
+        if n == 41 {
+            break;
+        }
+    }
+    // THEN the stream goes to the autopilot only; the flood is counted, not read
+    assert_eq!(
+        stage.destination(),
+        Some(ap.local_addr().unwrap())
+            .map(|a| { std::net::SocketAddr::from(([127, 0, 0, 1], a.port())) })
+    );
+    assert_eq!(stage.peer().foreign_datagrams, 40);
+    assert_eq!(stage.garbage_datagrams, 0);
+    assert_eq!(stage.offboard().target().map(|t| t.system_id), Some(1));
+    assert_eq!(
+        stage.offboard().autopilot_mode().map(|m| m.main_mode),
+        Some(6)
     );
 }

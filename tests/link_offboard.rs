@@ -1,160 +1,134 @@
-//! The offboard state machine on a fake clock (DESIGN.md §9): setpoints stream before
-//! OFFBOARD is requested, DO_SET_MODE and ARM are retried until HEARTBEAT confirms, stale
-//! telemetry and leaving OFFBOARD hold the last position; and every message we send decoded
-//! back with its fields checked.
+//! Autonomy and takeover rules of the offboard state machine, on a fake clock: by default the
+//! link never asks for OFFBOARD and never arms and streams setpoints that follow the vehicle;
+//! opted-in requests are bounded and only once; a takeover returns control to the pilot for
+//! good; re-engaging plans from where the vehicle is; on exit a hold mode only while in
+//! OFFBOARD; every message decoded back with its fields.
 
-use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavModeFlag, MavType};
-use morphoplan::config::Config;
+#[path = "support/script.rs"]
+mod script;
+
+use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavType};
 use morphoplan::link::codec::{self, Framer, MavHeader};
-use morphoplan::link::{HoldReason, LinkEvent, Offboard, Phase, Setpoint};
-
-const DT: f64 = 0.01;
-
-/// A scripted autopilot: its mode, whether it sends telemetry, and what it has seen.
-struct Script {
-    main_mode: u8,
-    armed: bool,
-    telemetry: bool,
-    sent: Vec<(f64, MavMessage)>,
-}
-
-fn ap_header() -> MavHeader {
-    MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: 0,
-    }
-}
-
-impl Script {
-    fn new() -> Self {
-        Self {
-            main_mode: codec::PX4_MAIN_MODE_POSCTL,
-            armed: false,
-            telemetry: true,
-            sent: Vec::new(),
-        }
-    }
-
-    /// Runs the link from `t0` for `secs` on the fake clock.
-    fn run(&mut self, link: &mut Offboard, t0: f64, secs: f64) -> f64 {
-        let steps = (secs / DT).round() as usize;
-        let mut t = t0;
-        for _ in 0..steps {
-            let k = (t / DT).round() as i64;
-            if k % 50 == 0 {
-                let hb = codec::autopilot_heartbeat(
-                    codec::px4_custom_mode(self.main_mode, 0),
-                    self.armed,
-                );
-                link.handle(&ap_header(), &hb, t);
-            }
-            if self.telemetry && k % 3 == 0 {
-                let lp = codec::local_position(0, [1.0, 2.0, -1.5], [0.0; 3]);
-                link.handle(&ap_header(), &lp, t);
-                link.handle(
-                    &ap_header(),
-                    &codec::attitude(0, [0.0, 0.0, 0.2], [0.0; 3]),
-                    t,
-                );
-            }
-            for m in link.poll(t) {
-                self.sent.push((t, m));
-            }
-            t += DT;
-        }
-        t
-    }
-
-    fn times(&self, pred: impl Fn(&MavMessage) -> bool) -> Vec<f64> {
-        self.sent
-            .iter()
-            .filter(|(_, m)| pred(m))
-            .map(|(t, _)| *t)
-            .collect()
-    }
-}
-
-fn is_cmd(m: &MavMessage, cmd: MavCmd) -> bool {
-    matches!(m, MavMessage::COMMAND_LONG(c) if c.command == cmd)
-}
+use morphoplan::link::{LinkEvent, Offboard, Phase};
+use script::*;
 
 fn is_setpoint(m: &MavMessage) -> bool {
     matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_))
 }
 
-fn cfg() -> Config {
-    Config::default()
-}
-
-/// Runs until OFFBOARD is requested, confirms it, then arms: Active at the returned time.
-fn to_active(s: &mut Script, link: &mut Offboard) -> f64 {
-    let t = s.run(link, 0.0, 2.5);
-    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
-    let t = s.run(link, t, 1.2);
-    s.armed = true;
-    let t = s.run(link, t, 1.2);
-    assert_eq!(link.phase(), Phase::Active);
-    t
-}
-
 #[test]
-fn setpoints_stream_for_the_warmup_before_offboard_is_requested() {
-    // GIVEN an autopilot in POSCTL sending telemetry WHEN the link runs 3 s THEN setpoints
-    // stream from the first telemetry, and DO_SET_MODE comes only after > 1 s of them at
-    // > 2 Hz; ARM does not come before OFFBOARD is confirmed.
-    let mut link = Offboard::new(&cfg());
+fn by_default_the_link_never_asks_for_offboard_and_never_arms() {
+    // GIVEN the defaults, a landed vehicle, then one the pilot flies, then one in OFFBOARD
+    // but disarmed WHEN the link runs 20 s THEN not one DO_SET_MODE or ARM goes out.
+    let mut link = Offboard::new(&cfg(false, false));
     let mut s = Script::new();
-    s.run(&mut link, 0.0, 3.0);
-    let sps = s.times(is_setpoint);
-    let modes = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_MODE));
-    assert!(!sps.is_empty() && !modes.is_empty(), "{sps:?} {modes:?}");
-    let first_mode = modes[0];
-    assert!(first_mode - sps[0] > 1.0, "{} {}", sps[0], first_mode);
-    let in_last_second = sps
-        .iter()
-        .filter(|&&t| t > first_mode - 1.0 && t <= first_mode)
-        .count();
-    assert!(
-        in_last_second > 20,
-        "{in_last_second} setpoints in the second before DO_SET_MODE"
-    );
-    assert!(s
-        .times(|m| is_cmd(m, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM))
-        .is_empty());
-    // The stream holds the position first seen, at rest.
-    let Some((_, MavMessage::SET_POSITION_TARGET_LOCAL_NED(p))) =
-        s.sent.iter().find(|(_, m)| is_setpoint(m))
-    else {
-        panic!()
-    };
-    assert_eq!((p.x, p.y, p.z, p.vx), (1.0, 2.0, -1.5, 0.0));
-    // Heartbeat at 1 Hz from the start, before any autopilot was heard.
-    let hbs = s.times(|m| matches!(m, MavMessage::HEARTBEAT(_)));
-    assert_eq!(hbs.len(), 3, "{hbs:?}");
-    assert_eq!(hbs[0], 0.0);
+    s.run(&mut link, 6.0);
+    (s.armed, s.landed) = (true, false);
+    s.run(&mut link, 6.0);
+    (s.armed, s.main_mode) = (false, codec::PX4_MAIN_MODE_OFFBOARD);
+    s.run(&mut link, 8.0);
+    assert_eq!(s.count(is_mode_request) + s.count(is_arm), 0);
+    assert_eq!(link.phase(), Phase::Following);
+    assert!(s.count(is_setpoint) > 500, "setpoints stream all along");
+    // Outside a session the joint is not commanded.
+    assert_eq!(s.count(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_ACTUATOR)), 0);
 }
 
 #[test]
-fn no_stream_and_no_request_without_an_autopilot() {
-    let mut link = Offboard::new(&cfg());
-    let mut out = Vec::new();
-    for k in 0..500 {
-        out.extend(link.poll(k as f64 * DT));
-    }
-    assert!(out.iter().all(|m| matches!(m, MavMessage::HEARTBEAT(_))));
-    assert_eq!(out.len(), 5);
+fn following_setpoints_track_the_vehicle_position_and_heading_only_with_attitude() {
+    // GIVEN position before any ATTITUDE WHEN the link runs THEN no setpoint (no yaw-0 hold)
+    let mut link = Offboard::new(&cfg(false, false));
+    let mut s = Script::flying();
+    s.attitude = false;
+    s.run(&mut link, 1.0);
+    assert_eq!(s.count(is_setpoint), 0);
     assert_eq!(link.phase(), Phase::WaitingForAutopilot);
+    // WHEN attitude arrives and the pilot moves the vehicle THEN setpoints follow it, at rest,
+    // with the autopilot's own yaw (ψ + α/2 with α = 0).
+    s.attitude = true;
+    s.run(&mut link, 0.5);
+    s.position = [3.0, -1.0, -2.0];
+    s.velocity = [0.5, 0.0, 0.0];
+    s.yaw_ap = 2.3;
+    s.run(&mut link, 0.3);
+    let p = s.last_setpoint();
+    assert_eq!([p.x, p.y, p.z, p.vx, p.afx], [3.0, -1.0, -2.0, 0.0, 0.0]);
+    assert!((p.yaw - 2.3).abs() < 1e-6, "{}", p.yaw);
 }
 
 #[test]
-fn set_mode_and_arm_are_retried_until_heartbeat_confirms() {
-    let c = cfg();
+fn a_pilot_engaging_offboard_gets_no_jump_and_plans_from_then_on() {
+    let mut link = Offboard::new(&cfg(false, false));
+    let mut s = Script::flying();
+    s.run(&mut link, 1.0);
+    // A plan from before the session (the planner runs while the pilot flies): not flown.
+    assert!(!link.offer_plan(&plan_from(s.t - 0.5, [1.0, 2.0, -1.5])));
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    let t_engage = s.t;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    assert!(link.drain_events().contains(&LinkEvent::Engaged));
+    // A job the planner started before the engagement, finished after it: not flown.
+    assert!(!link.offer_plan(&plan_from(t_engage - 0.05, [1.0, 2.0, -1.5])));
+    // THEN the setpoints hold where the vehicle is until a new plan arrives
+    s.run(&mut link, 0.3);
+    for (_, p) in s.setpoints_since(t_engage) {
+        assert_eq!([p.x, p.y, p.z, p.vx], [1.0, 2.0, -1.5, 0.0]);
+    }
+    assert!(link.offer_plan(&plan_from(s.t, [1.0, 2.0, -1.5])));
+    s.run(&mut link, 0.2);
+    let p = s.last_setpoint();
+    assert!(p.x > 1.3 && p.vx == 1.0, "the new plan is flown: {p:?}");
+    assert_eq!(s.count(is_mode_request) + s.count(is_arm), 0);
+}
+
+#[test]
+fn opted_in_on_the_ground_it_asks_for_offboard_after_the_warmup_then_arms() {
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 3.0);
+    let sps = s.times(is_setpoint);
+    let modes = s.times(is_mode_request);
+    assert!(!modes.is_empty() && modes[0] - sps[0] >= 1.5, "{modes:?}");
+    assert_eq!(s.count(is_arm), 0, "no ARM before OFFBOARD");
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run(&mut link, 1.5);
+    assert_eq!(link.phase(), Phase::Arming);
+    assert!(s.count(is_arm) >= 1);
+    s.armed = true;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+}
+
+#[test]
+fn request_offboard_without_arm_waits_for_the_pilot_to_fly() {
+    // GIVEN request_offboard but not arm, a landed vehicle THEN no request while landed
+    let mut link = Offboard::new(&cfg(true, false));
+    let mut s = Script::new();
+    s.run(&mut link, 5.0);
+    assert_eq!(s.count(is_mode_request), 0);
+    // WHEN the pilot arms and takes off THEN OFFBOARD is asked for; never ARM
+    (s.armed, s.landed) = (true, false);
+    s.run(&mut link, 1.0);
+    assert!(s.count(is_mode_request) >= 1);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    assert_eq!(s.count(is_arm), 0);
+}
+
+#[test]
+fn a_refused_command_is_retried_a_bounded_number_of_times_then_reported() {
+    let c = cfg(true, true);
     let mut link = Offboard::new(&c);
     let mut s = Script::new();
-    // The autopilot ignores DO_SET_MODE for 3 s of requests.
-    let t = s.run(&mut link, 0.0, 1.5 + 3.0);
-    let modes: Vec<u8> = s
+    s.run(&mut link, 1.6); // the first request
+    for _ in 0..200 {
+        let ack = codec::command_ack(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_DENIED);
+        link.handle(&ap_header(), &ack, s.t);
+        s.run(&mut link, 0.05);
+    }
+    let confirmations: Vec<u8> = s
         .sent
         .iter()
         .filter_map(|(_, m)| match m {
@@ -164,120 +138,120 @@ fn set_mode_and_arm_are_retried_until_heartbeat_confirms() {
             _ => None,
         })
         .collect();
-    // Every 0.5 s from 1.5 s: 6 tries, confirmation counting 0, 1, 2, ...
-    assert_eq!(modes, vec![0, 1, 2, 3, 4, 5]);
-    assert_eq!(link.phase(), Phase::RequestingOffboard);
-    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
-    let n_modes = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_MODE)).len();
-    let t = s.run(&mut link, t, 2.0);
-    assert_eq!(link.phase(), Phase::Arming);
-    let after = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_MODE)).len();
-    assert!(
-        after - n_modes <= 1,
-        "DO_SET_MODE went on after OFFBOARD was confirmed"
-    );
-    let arms = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM));
-    assert!(arms.len() >= 2, "ARM not retried: {arms:?}");
-    s.armed = true;
-    let t = s.run(&mut link, t, 1.1);
-    assert_eq!(link.phase(), Phase::Active);
-    let arms_done = s
-        .times(|m| is_cmd(m, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM))
-        .len();
-    s.run(&mut link, t, 2.0);
-    assert_eq!(
-        s.times(|m| is_cmd(m, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM))
-            .len(),
-        arms_done
-    );
+    assert_eq!(confirmations, vec![0, 1, 2, 3, 4], "command_retries = 5");
     let ev = link.drain_events();
-    assert!(ev.contains(&LinkEvent::OffboardConfirmed) && ev.contains(&LinkEvent::Armed));
+    assert!(ev.iter().any(|e| matches!(
+        e,
+        LinkEvent::CommandGaveUp {
+            command: MavCmd::MAV_CMD_DO_SET_MODE,
+            attempts: 5
+        }
+    )));
+    assert!(statustexts(&s).iter().any(|t| t.contains("gave up")));
+    assert_eq!(link.phase(), Phase::Following);
 }
 
-fn moving(n: f64) -> Setpoint {
-    Setpoint {
-        p_ned_m: [n, 2.0, -1.5],
-        v_ned_mps: [0.3, 0.0, 0.0],
-        a_ned_mps2: [0.1, 0.0, 0.0],
-        yaw_rad: 0.2,
-        joint_rad: 0.0,
+#[test]
+fn requesting_stops_when_the_pilot_picks_another_mode() {
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 1.7);
+    assert_eq!(link.phase(), Phase::RequestingOffboard);
+    let n = s.count(is_mode_request);
+    s.main_mode = 2; // ALTCTL
+    s.run(&mut link, 5.0);
+    assert_eq!(s.count(is_mode_request), n);
+    assert_eq!(link.phase(), Phase::Following);
+}
+
+#[test]
+fn after_a_takeover_it_never_asks_again_and_reengaging_plans_from_the_vehicle() {
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::flying();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    link.offer_plan(&plan_from(s.t, [1.0, 2.0, -1.5]));
+    s.run(&mut link, 0.5);
+    // The pilot takes over, moves the vehicle 2 m, and re-engages OFFBOARD.
+    s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
+    s.run(&mut link, 1.0);
+    assert_eq!(link.phase(), Phase::Following);
+    assert!(link
+        .drain_events()
+        .iter()
+        .any(|e| matches!(e, LinkEvent::TakenOver { .. })));
+    let modes = s.count(is_mode_request);
+    s.position = [3.0, 2.0, -1.5];
+    s.run(&mut link, 5.0);
+    assert_eq!(s.count(is_mode_request), modes, "never asks again");
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    let t_back = s.t;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    s.run(&mut link, 0.3);
+    for (_, p) in s.setpoints_since(t_back) {
+        assert_eq!(
+            (p.x, p.vx),
+            (3.0, 0.0),
+            "holds where the vehicle is, not the old plan"
+        );
     }
 }
 
-fn last_setpoint(s: &Script) -> mavlink::dialects::common::SET_POSITION_TARGET_LOCAL_NED_DATA {
-    s.sent
-        .iter()
-        .rev()
-        .find_map(|(_, m)| match m {
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) => Some(p.clone()),
-            _ => None,
-        })
-        .expect("a setpoint")
-}
-
 #[test]
-fn stale_telemetry_holds_the_last_position_setpoint_and_resumes_when_fresh() {
-    let mut link = Offboard::new(&cfg());
-    let mut s = Script::new();
-    let t = to_active(&mut s, &mut link);
-    link.set_setpoint(moving(1.4));
-    let t = s.run(&mut link, t, 0.2);
-    assert_eq!(last_setpoint(&s).x, 1.4);
-    assert!(link.accepting_plans());
-    // Telemetry stops: after telemetry_timeout_s (0.5 s) the link holds.
-    s.telemetry = false;
-    let t = s.run(&mut link, t, 0.45);
-    assert_eq!(link.phase(), Phase::Active);
-    let t = s.run(&mut link, t, 0.2);
-    assert_eq!(link.phase(), Phase::Hold(HoldReason::StaleTelemetry));
-    assert!(!link.accepting_plans() && link.vehicle_state(t).is_none());
-    link.set_setpoint(moving(5.0)); // a new plan: not flown while holding
-    let t = s.run(&mut link, t, 0.5);
-    let p = last_setpoint(&s);
-    assert_eq!((p.x, p.vx, p.afx), (1.4, 0.0, 0.0));
-    assert!(link
-        .drain_events()
-        .contains(&LinkEvent::Holding(HoldReason::StaleTelemetry)));
-    s.telemetry = true;
-    s.run(&mut link, t, 0.2);
-    assert_eq!(link.phase(), Phase::Active);
-    assert_eq!(last_setpoint(&s).x, 5.0);
-}
-
-#[test]
-fn leaving_offboard_holds_for_good_and_never_asks_again() {
-    let mut link = Offboard::new(&cfg());
-    let mut s = Script::new();
-    let t = to_active(&mut s, &mut link);
-    link.set_setpoint(moving(1.7));
-    let t = s.run(&mut link, t, 0.3);
-    let modes = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_MODE)).len();
-    s.main_mode = codec::PX4_MAIN_MODE_POSCTL; // the pilot took over
-    s.run(&mut link, t, 5.0);
-    assert_eq!(link.phase(), Phase::Hold(HoldReason::LeftOffboard));
-    assert_eq!(
-        s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_MODE)).len(),
-        modes
+fn on_exit_a_hold_mode_is_asked_for_only_in_offboard() {
+    let mut link = Offboard::new(&cfg(false, false));
+    let mut s = Script::flying();
+    s.run(&mut link, 1.0);
+    assert!(
+        link.release(s.t).is_empty(),
+        "POSCTL is the pilot's: left alone"
     );
-    let p = last_setpoint(&s);
-    assert_eq!((p.x, p.vx), (1.7, 0.0));
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run(&mut link, 1.0);
+    let out = link.release(s.t);
+    let loiter = out.iter().any(|m| {
+        matches!(m, MavMessage::COMMAND_LONG(c)
+        if c.command == MavCmd::MAV_CMD_DO_SET_MODE
+            && (c.param1, c.param2, c.param3) == (1.0, 4.0, 3.0))
+    });
+    assert!(loiter, "{out:?}");
+}
+
+#[test]
+fn messages_from_other_systems_are_counted_and_ignored() {
+    let mut link = Offboard::new(&cfg(false, false));
+    let mut s = Script::flying();
+    s.run(&mut link, 0.6);
+    let other = MavHeader {
+        system_id: 7,
+        component_id: 1,
+        sequence: 0,
+    };
+    let hb = codec::autopilot_heartbeat(codec::px4_custom_mode(6, 0), true);
+    link.handle(&other, &hb, s.t);
+    link.handle(&other, &codec::local_position(0, [9.0; 3], [0.0; 3]), s.t);
+    assert_eq!(link.autopilot_mode().map(|m| m.main_mode), Some(3));
+    assert_eq!(link.target().map(|t| t.system_id), Some(1));
+    assert_eq!(link.foreign_messages, 2);
 }
 
 #[test]
 fn every_message_we_send_decodes_back_with_its_fields() {
-    let c = cfg();
-    let mut link = Offboard::new(&c);
+    let mut link = Offboard::new(&cfg(true, true));
     let mut s = Script::new();
-    let t = to_active(&mut s, &mut link);
-    let sp = Setpoint {
-        p_ned_m: [1.0, -2.0, -1.2],
-        v_ned_mps: [0.2, 0.1, -0.05],
-        a_ned_mps2: [0.3, -0.2, 0.1],
-        yaw_rad: 0.4,
-        joint_rad: 1.2,
-    };
-    link.set_setpoint(sp);
-    s.run(&mut link, t, 0.5);
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run(&mut link, 1.2);
+    s.armed = true;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    link.offer_plan(&plan_from(s.t, [1.0, 2.0, -1.5]));
+    s.run(&mut link, 1.0);
+    s.scans = false;
+    s.run(&mut link, 0.5); // a hold, with its STATUSTEXT
     let mut framer = Framer::new(1, codec::COMPANION_COMPONENT_ID);
     let mut bytes = Vec::new();
     for (_, m) in &s.sent {
@@ -285,82 +259,45 @@ fn every_message_we_send_decodes_back_with_its_fields() {
     }
     let back = codec::decode_datagram(&bytes);
     assert_eq!(back.len(), s.sent.len());
-    let (mut hb, mut spn, mut act, mut mode, mut arm) = (0, 0, 0, 0, 0);
+    let mut seen = [0usize; 5];
     for ((h, m), (_, orig)) in back.iter().zip(&s.sent) {
         assert_eq!(m, orig);
         assert_eq!((h.system_id, h.component_id), (1, 191));
         match m {
             MavMessage::HEARTBEAT(b) => {
-                hb += 1;
+                seen[0] += 1;
                 assert_eq!(b.mavtype, MavType::MAV_TYPE_ONBOARD_CONTROLLER);
                 assert!(!b
                     .base_mode
                     .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) => {
-                spn += 1;
+                seen[1] += 1;
                 assert_eq!(p.type_mask.bits(), 2048);
                 assert_eq!(p.coordinate_frame, MavFrame::MAV_FRAME_LOCAL_NED);
                 assert_eq!((p.target_system, p.target_component), (1, 1));
             }
             MavMessage::COMMAND_LONG(c) => {
+                seen[2] += 1;
                 assert_eq!((c.target_system, c.target_component), (1, 1));
-                let params = [
-                    c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
-                ];
-                assert!(params.iter().all(|v| v.is_finite()), "{c:?}");
-                assert_eq!(c.param7, 0.0);
+                let params = [c.param1, c.param2, c.param3, c.param4, c.param5, c.param6];
+                assert!(
+                    params.iter().all(|v| v.is_finite()) && c.param7 == 0.0,
+                    "{c:?}"
+                );
                 match c.command {
-                    MavCmd::MAV_CMD_DO_SET_ACTUATOR => {
-                        act += 1;
-                        assert!((-1.0..=1.0).contains(&c.param1));
-                        assert_eq!(params[1..6], [0.0; 5]);
-                    }
-                    MavCmd::MAV_CMD_DO_SET_MODE => {
-                        mode += 1;
-                        assert_eq!((c.param1, c.param2, c.param3), (1.0, 6.0, 0.0));
-                    }
-                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
-                        arm += 1;
-                        assert_eq!((c.param1, c.param2), (1.0, 0.0));
-                    }
+                    MavCmd::MAV_CMD_DO_SET_ACTUATOR => assert_eq!(params[1..], [0.0; 5]),
+                    MavCmd::MAV_CMD_DO_SET_MODE => assert_eq!(params[..3], [1.0, 6.0, 0.0]),
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => assert_eq!(params[..2], [1.0, 0.0]),
                     other => panic!("unexpected command {other:?}"),
                 }
             }
+            MavMessage::STATUSTEXT(_) => seen[3] += 1,
             other => panic!("unexpected message {other:?}"),
         }
     }
-    assert!(hb >= 4 && spn > 100 && act > 30 && mode >= 1 && arm >= 1);
-    // The active setpoint: position, velocity, acceleration, and yaw ψ + α/2.
-    let p = last_setpoint(&s);
-    assert_eq!([p.x, p.y, p.z], [1.0, -2.0, -1.2]);
-    assert_eq!([p.vx, p.vy, p.vz], [0.2, 0.1, -0.05]);
-    assert_eq!([p.afx, p.afy, p.afz], [0.3, -0.2, 0.1]);
-    assert!((p.yaw - (0.4 + 0.5 * 1.2)).abs() < 1e-6, "{}", p.yaw);
-    let Some((_, MavMessage::COMMAND_LONG(a))) = s
-        .sent
-        .iter()
-        .rev()
-        .find(|(_, m)| is_cmd(m, MavCmd::MAV_CMD_DO_SET_ACTUATOR))
-    else {
-        panic!()
-    };
-    // α 1.2 → 1.2/(π/4) − 1 = 0.5279.
-    assert!((a.param1 - (1.2 / std::f32::consts::FRAC_PI_4 - 1.0)).abs() < 1e-6);
-}
-
-#[test]
-fn messages_from_other_systems_are_ignored() {
-    let mut link = Offboard::new(&cfg());
-    let mut s = Script::new();
-    s.run(&mut link, 0.0, 0.2);
-    let other = MavHeader {
-        system_id: 7,
-        component_id: 1,
-        sequence: 0,
-    };
-    let hb = codec::autopilot_heartbeat(codec::px4_custom_mode(6, 0), true);
-    link.handle(&other, &hb, 0.3);
-    assert_eq!(link.autopilot_mode().map(|m| m.armed), Some(false));
-    assert_eq!(link.target().map(|t| t.system_id), Some(1));
+    assert!(
+        seen[0] >= 4 && seen[1] > 100 && seen[2] > 10 && seen[3] >= 2,
+        "{seen:?}"
+    );
 }

@@ -1,50 +1,47 @@
 //! An independent decoder reads the bytes the link sends: pymavlink's generated common dialect
 //! (tests/peers/mavlink_decoder.py, strict CRC checks) decodes what the offboard state machine
 //! emits through a whole OFFBOARD/arm sequence, and the fields are checked against
-//! DESIGN.md §9. Skipped with a note when python3 with pymavlink is missing
-//! (`pip install -r hil/requirements.txt`).
+//! the MAVLink common dialect and our conventions. Skipped with a note when python3 with
+//! pymavlink is missing (`pip install -r hil/requirements.txt`); with `CI` set it fails
+//! instead.
 
-use morphoplan::config::Config;
-use morphoplan::link::codec::{self, Framer, MavHeader};
-use morphoplan::link::{Offboard, Phase, Setpoint};
+#[path = "support/script.rs"]
+mod script;
+
+use morphoplan::link::codec::{self, Framer};
+use morphoplan::link::{Offboard, Phase};
+use script::*;
 use serde_json::Value;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-/// The link's output over 6 s against a scripted autopilot already in OFFBOARD and armed.
+/// The link's output through a whole opted-in sequence against a scripted autopilot: the
+/// stream, OFFBOARD, ARM, a plan flown with the joint folding, then a stale-scan hold.
 fn link_bytes() -> (Vec<u8>, usize) {
-    let mut link = Offboard::new(&Config::default());
+    let mut link = Offboard::new(&cfg(true, true));
     let mut framer = Framer::new(1, codec::COMPANION_COMPONENT_ID);
-    let h = MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: 0,
-    };
-    let (mut bytes, mut n) = (Vec::new(), 0);
-    for k in 0..600 {
-        let t = k as f64 * 0.01;
-        if k % 50 == 0 {
-            let hb = codec::autopilot_heartbeat(codec::px4_custom_mode(6, 0), k >= 250);
-            link.handle(&h, &hb, t);
-        }
-        link.handle(&h, &codec::local_position(0, [1.0, 2.0, -1.5], [0.0; 3]), t);
-        link.handle(&h, &codec::attitude(0, [0.0, 0.0, 0.2], [0.0; 3]), t);
-        if link.phase() == Phase::Active {
-            link.set_setpoint(Setpoint {
-                p_ned_m: [1.5, -2.0, -1.2],
-                v_ned_mps: [0.2, 0.1, -0.05],
-                a_ned_mps2: [0.3, -0.2, 0.1],
-                yaw_rad: 0.4,
-                joint_rad: 1.2,
-            });
-        }
-        for m in link.poll(t) {
-            bytes.extend(framer.frame(&m));
-            n += 1;
-        }
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run(&mut link, 1.2);
+    s.armed = true;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("Active");
+    let mut plan = plan_from(s.t, [1.5, -2.0, -1.2]);
+    for (k, x) in plan.x.iter_mut().enumerate() {
+        x[morphoplan::model::ix::ALPHA] = 1.2;
+        x[morphoplan::model::ix::YAW] = 0.4;
+        x[morphoplan::model::ix::VE] = 0.1 * (k as f64 / 25.0);
     }
-    assert_eq!(link.phase(), Phase::Active);
-    (bytes, n)
+    link.offer_plan(&plan);
+    s.run(&mut link, 2.0);
+    s.scans = false;
+    s.run(&mut link, 1.0);
+    let mut bytes = Vec::new();
+    for (_, m) in &s.sent {
+        bytes.extend(framer.frame(m));
+    }
+    (bytes, s.sent.len())
 }
 
 fn f(v: &Value, k: &str) -> f64 {
@@ -58,7 +55,9 @@ fn pymavlink_decodes_every_message_we_send() {
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        eprintln!("note: skipping: python3 with pymavlink is not available (pip install -r hil/requirements.txt)");
+        let why = "python3 with pymavlink is not available (pip install -r hil/requirements.txt)";
+        assert!(std::env::var_os("CI").is_none(), "CI: {why}");
+        eprintln!("note: skipping: {why}");
         return;
     }
     let (bytes, n) = link_bytes();
@@ -134,34 +133,46 @@ fn pymavlink_decodes_every_message_we_send() {
                     c => panic!("unexpected command {c}"),
                 }
             }
+            "STATUSTEXT" => {
+                let text = m["text"].as_str().expect("text");
+                assert!(text.starts_with("morphoplan: "), "{text}");
+                assert!(f(m, "severity") <= 6.0, "{m}");
+            }
             other => panic!("unexpected message {other}"),
         }
         *seen.entry(name).or_default() += 1;
     }
     assert!(
-        seen["HEARTBEAT"] >= 6 && seen["SET_POSITION_TARGET_LOCAL_NED"] > 150,
+        seen["HEARTBEAT"] >= 6
+            && seen["SET_POSITION_TARGET_LOCAL_NED"] > 150
+            && seen["STATUSTEXT"] >= 2,
         "{seen:?}"
     );
-    // The last setpoint: the active plan's, yaw = ψ + α/2 = 0.4 + 0.6.
+    // A setpoint of the plan (flown 0.5 s in, sampled 0.35 s ahead): yaw = ψ + α/2 = 0.4 +
+    // 0.6, velocity 1 m/s north, and the feed-forward of the east velocity's slope.
     let sp = msgs
+        .iter()
+        .filter(|m| m["mavpackettype"] == "SET_POSITION_TARGET_LOCAL_NED")
+        .find(|m| f(m, "vx") == 1.0 && f(m, "x") > 1.9)
+        .expect("a plan setpoint");
+    let near = |k: &str, want: f64| assert!((f(sp, k) - want).abs() < 1e-5, "{k} {sp}");
+    for (k, want) in [
+        ("y", -2.0),
+        ("z", -1.2),
+        ("vx", 1.0),
+        ("afx", 0.0),
+        ("yaw", 1.0),
+    ] {
+        near(k, want);
+    }
+    assert!((f(sp, "afy") - 0.04).abs() < 1e-4, "{sp}");
+    // The last setpoint: the hold, at rest.
+    let last = msgs
         .iter()
         .rev()
         .find(|m| m["mavpackettype"] == "SET_POSITION_TARGET_LOCAL_NED")
         .expect("a setpoint");
-    let near = |k: &str, want: f64| assert!((f(sp, k) - want).abs() < 1e-6, "{k} {sp}");
-    for (k, want) in [
-        ("x", 1.5),
-        ("y", -2.0),
-        ("z", -1.2),
-        ("vx", 0.2),
-        ("vy", 0.1),
-        ("vz", -0.05),
-    ] {
-        near(k, want);
-    }
-    for (k, want) in [("afx", 0.3), ("afy", -0.2), ("afz", 0.1), ("yaw", 1.0)] {
-        near(k, want);
-    }
+    assert_eq!([f(last, "vx"), f(last, "vy"), f(last, "afx")], [0.0; 3]);
     // The last DO_SET_ACTUATOR: α 1.2 → 1.2/(π/4) − 1.
     let act = msgs
         .iter()

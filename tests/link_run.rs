@@ -1,19 +1,29 @@
-//! `morphoplan run`, the wall-clock daemon: clear errors for a bad endpoint and a port in
-//! use, and the real binary against the simulated autopilot served on a loopback socket
-//! (ephemeral port) in real time. The flight test checks the order of the link's events and
-//! that setpoints arrived. It does not depend on how fast this machine is: it reads the
-//! daemon's log until the daemon reports it is armed and flying, then stops it with SIGTERM
-//! (its clean shutdown); a `--duration` of 120 s bounds it if that line never comes.
+//! `morphoplan run`, the tokio daemon, as a real process: clear errors at start (exit 2) for a
+//! bad endpoint, a port in use and a LiDAR device that is not there; and one flight over a
+//! serial MAVLink line (a pseudo-terminal) against the simulated autopilot served by this
+//! test in real time, with the RPLIDAR emulator on another pty. The flight opts in
+//! (`request_offboard`, `arm`), reaches OFFBOARD and flies plans; then the LiDAR is unplugged
+//! (its pty closed) — the daemon must brake to a hold — and plugged back under the same path —
+//! it must reconnect and fly plans again; SIGTERM then stops it cleanly, releasing the
+//! autopilot to AUTO.LOITER. The test follows the daemon's log line by line, so it waits for
+//! events, not for time; `--duration 90` bounds it if an event never comes. Times are printed,
+//! not asserted.
 
+use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
+use morphoplan::lidar::emulator::pty::PtyEmulator;
+use morphoplan::lidar::emulator::EmulatorConfig;
 use morphoplan::link::codec::{self, Framer};
-use morphoplan::link::udp::{Endpoint, UdpLink};
+use morphoplan::link::stream::StreamDecoder;
 use morphoplan::model::hover_state;
+use morphoplan::perception::Scan;
 use morphoplan::sim::autopilot::{self, SimAutopilot};
-use std::io::{BufRead, BufReader};
+use serialport::{SerialPort, TTYPort};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 fn bin() -> Command {
@@ -26,133 +36,247 @@ const SCAN: &str = concat!(
     "/tests/data/scan_wall.csv"
 );
 
+fn run_err(args: &[&str]) -> (Option<i32>, String) {
+    let out = bin().arg("run").args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 #[test]
-fn a_bad_endpoint_is_named() {
-    let out = bin()
-        .args([
-            "run",
-            "--lidar",
-            SCAN,
-            "--mavlink",
-            "udp-listen:nowhere",
-            "--duration",
-            "1",
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("bad MAVLink endpoint \"udp-listen:nowhere\""),
-        "{err}"
-    );
+fn a_bad_endpoint_is_named_and_the_old_words_say_what_replaced_them() {
+    for (ep, want) in [
+        ("udpin:nowhere", "bad MAVLink endpoint \"udpin:nowhere\""),
+        ("udp-listen:0.0.0.0:14540", "now udpin:/udpout:"),
+        ("serial:/dev/ttyS1", "has no :BAUD"),
+    ] {
+        let (code, err) = run_err(&["--lidar", SCAN, "--mavlink", ep, "--duration", "1"]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(want), "{ep}: {err}");
+    }
 }
 
 #[test]
 fn a_port_in_use_is_named() {
     let taken = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = taken.local_addr().unwrap();
-    let out = bin()
-        .args([
-            "run",
-            "--lidar",
-            SCAN,
-            "--mavlink",
-            &format!("udp-listen:{addr}"),
-            "--duration",
-            "1",
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let ep = format!("udpin:{addr}");
+    let (code, err) = run_err(&["--lidar", SCAN, "--mavlink", &ep, "--duration", "1"]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains(&format!("UDP address {addr} is already in use")),
         "{err}"
     );
 }
 
-/// Serves the simulated autopilot on `link` in real time until `stop`; returns it.
-fn serve(mut link: UdpLink, stop: Arc<AtomicBool>) -> SimAutopilot {
+#[test]
+fn a_missing_lidar_or_serial_device_is_an_error_at_start() {
+    let (code, err) = run_err(&[
+        "--lidar",
+        "rplidar:/dev/nonexistent-lidar",
+        "--duration",
+        "1",
+        "--mavlink",
+        "udpin:127.0.0.1:0",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("/dev/nonexistent-lidar"), "{err}");
+    let (code, err) = run_err(&[
+        "--lidar",
+        SCAN,
+        "--mavlink",
+        "serial:/dev/nonexistent-tty:921600",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("cannot open /dev/nonexistent-tty at 921600"),
+        "{err}"
+    );
+}
+
+/// A 3 m × 2 m room, 400 beams: the emulator's revolution.
+fn room() -> Scan {
+    let angles_rad: Vec<f64> = (0..400)
+        .map(|i| f64::from(i) * std::f64::consts::TAU / 400.0)
+        .collect();
+    let ranges_m = angles_rad
+        .iter()
+        .map(|a| {
+            let (s, c) = a.sin_cos();
+            (1.5 / c.abs()).min(1.0 / s.abs())
+        })
+        .collect();
+    Scan {
+        stamp_s: 0.0,
+        angles_rad,
+        ranges_m,
+        quality: None,
+    }
+}
+
+/// What the served autopilot saw.
+#[derive(Default)]
+struct Seen {
+    /// (wall time s, vx, x) of each setpoint received.
+    setpoints: Vec<(f64, f32, f32)>,
+    /// Wall times of the companion's HOLD STATUSTEXTs.
+    holds: Vec<f64>,
+    main_mode: u8,
+    armed: bool,
+}
+
+/// Serves the simulated autopilot on the pty master in real time until `stop`.
+fn serve(mut port: TTYPort, stop: Arc<AtomicBool>, seen: Arc<Mutex<Seen>>, t0: Instant) {
     let cfg = Config::default();
     let mut ap = SimAutopilot::new(&cfg, hover_state([0.0, 0.0, -1.2], 0.0));
     let mut framer = Framer::new(autopilot::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
-    let start = Instant::now();
+    let mut dec = StreamDecoder::new();
+    port.set_timeout(Duration::from_millis(1)).unwrap();
+    let mut buf = [0u8; 4096];
+    let mut msgs = Vec::new();
     while !stop.load(Ordering::Relaxed) {
-        while let Some(d) = link.recv_timeout(Duration::from_millis(1)).unwrap() {
-            for (h, m) in codec::decode_datagram(d) {
-                ap.handle(&h, &m);
-            }
+        if let Ok(n) = port.read(&mut buf) {
+            dec.feed(&buf[..n], &mut msgs);
         }
-        while ap.time_s() < start.elapsed().as_secs_f64() {
+        for (h, m) in msgs.drain(..) {
+            let t = t0.elapsed().as_secs_f64();
+            match &m {
+                MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) => {
+                    seen.lock().unwrap().setpoints.push((t, p.vx, p.x));
+                }
+                MavMessage::STATUSTEXT(s) if s.text.to_str().is_ok_and(|t| t.contains("HOLD")) => {
+                    seen.lock().unwrap().holds.push(t);
+                }
+                _ => {}
+            }
+            ap.handle(&h, &m);
+        }
+        while ap.time_s() < t0.elapsed().as_secs_f64() {
             ap.advance();
         }
         for m in ap.drain_outbox() {
-            link.send(&framer.frame(&m)).unwrap();
+            let _ = port.write_all(&framer.frame(&m));
         }
+        let mut s = seen.lock().unwrap();
+        (s.main_mode, s.armed) = (ap.main_mode(), ap.armed());
     }
-    ap
+}
+
+fn lidar_on(link: &PathBuf) -> PtyEmulator {
+    let emu = PtyEmulator::spawn(EmulatorConfig::default(), &[room()], 1.0).expect("pty");
+    let _ = std::fs::remove_file(link);
+    std::os::unix::fs::symlink(emu.path(), link).expect("symlink");
+    emu
 }
 
 #[test]
-fn the_daemon_reaches_offboard_and_arms_against_the_simulated_autopilot() {
-    let link = UdpLink::open(&Endpoint::Listen(([127, 0, 0, 1], 0).into())).unwrap();
-    let addr = link.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
+fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("morphoplan-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lidar_path = dir.join("ttyLIDAR");
+    let conf = dir.join("optin.toml");
+    std::fs::write(&conf, "[link]\nrequest_offboard = true\narm = true\n").unwrap();
+    let mut emu = Some(lidar_on(&lidar_path));
+    let (master, slave) = TTYPort::pair().expect("pty");
+    let tty = slave.name().expect("pty path");
+    let (stop, seen, t0) = (
+        Arc::new(AtomicBool::new(false)),
+        Arc::new(Mutex::new(Seen::default())),
+        Instant::now(),
+    );
     let server = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || serve(link, stop))
+        let (stop, seen) = (stop.clone(), seen.clone());
+        std::thread::spawn(move || serve(master, stop, seen, t0))
     };
     let mut child = bin()
         .args([
             "run",
             "--lidar",
-            SCAN,
-            "--mavlink",
-            &format!("udp:{addr}"),
-            "--duration",
-            "120",
+            &format!("rplidar:{}", lidar_path.display()),
         ])
+        .args([
+            "--mavlink",
+            &format!("serial:{tty}:921600"),
+            "--duration",
+            "90",
+        ])
+        .args(["--config", conf.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut err = String::new();
+    let pid = child.id().to_string();
+    let mut log = String::new();
+    let (mut unplugged_at, mut held_at, mut stop_sent) = (None, None, None);
+    let mut resumed = false;
     for line in BufReader::new(child.stderr.take().unwrap()).lines() {
         let line = line.unwrap();
-        err.push_str(&line);
-        err.push('\n');
-        if line.contains("armed: flying") {
-            let pid = child.id().to_string();
-            let killed = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
-            assert!(killed.success(), "kill -TERM {pid}");
+        log.push_str(&line);
+        log.push('\n');
+        let t = t0.elapsed().as_secs_f64();
+        if line.contains("flying plans from the measured state") && unplugged_at.is_none() {
+            // Let a few plans fly, then pull the LiDAR out.
+            std::thread::sleep(Duration::from_millis(500));
+            emu.take().unwrap().stop().expect("emulator");
+            unplugged_at = Some(t0.elapsed().as_secs_f64());
+        }
+        if line.contains("HOLD (LiDAR scan stale)") && held_at.is_none() {
+            held_at = Some(t);
+            emu = Some(lidar_on(&lidar_path));
+        }
+        if line.contains("planning from where the vehicle is") && held_at.is_some() && !resumed {
+            resumed = true;
+            let ok = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+            assert!(ok.success());
+            stop_sent = Some(Instant::now());
         }
     }
     let out = child.wait_with_output().unwrap();
+    let exit_s = stop_sent.map(|t| t.elapsed().as_secs_f64());
     stop.store(true, Ordering::Relaxed);
-    let ap = server.join().unwrap();
+    server.join().unwrap();
+    drop(slave);
+    drop(emu);
+    let _ = std::fs::remove_dir_all(&dir);
     let text = String::from_utf8_lossy(&out.stdout);
-    eprintln!("{err}\n{text}");
-    assert!(out.status.success(), "{err}");
-    let at = |s: &str| err.find(s).unwrap_or_else(|| panic!("no {s:?} in:\n{err}"));
-    assert!(at("autopilot found") < at("streaming setpoints"));
-    assert!(at("streaming setpoints") < at("OFFBOARD requested (try 1)"));
+    eprintln!("{log}\n{text}");
+    assert_eq!(out.status.code(), Some(0), "{log}");
+    let at = |s: &str| log.find(s).unwrap_or_else(|| panic!("no {s:?} in:\n{log}"));
+    assert!(at("autopilot found") < at("streaming setpoints that follow"));
     assert!(at("OFFBOARD requested (try 1)") < at("OFFBOARD confirmed"));
-    assert!(at("OFFBOARD confirmed") < at("arming (try 1)"));
-    assert!(at("arming (try 1)") < at("armed: flying"));
-    assert!(
-        ap.armed() && ap.main_mode() == codec::PX4_MAIN_MODE_AUTO,
-        "released to hold on exit"
+    assert!(at("arming (try 1)") < at("flying plans from the measured state"));
+    assert!(at("flying plans from the measured state") < at("HOLD (LiDAR scan stale)"));
+    let (unplugged, held) = (
+        unplugged_at.expect("never unplugged"),
+        held_at.expect("never held"),
     );
-    // The stream's rate is checked on simulated time in tests/link_loopback.rs; on the wall
-    // clock of a shared machine only its presence is.
+    // The hold's STATUSTEXT goes out with its first held setpoint; the setpoints after it
+    // are at rest.
+    let s = seen.lock().unwrap();
+    let first_hold = s
+        .holds
+        .iter()
+        .find(|t| **t > unplugged)
+        .map(|t| t - unplugged);
+    let hold_t = unplugged + first_hold.expect("no HOLD STATUSTEXT at the autopilot");
+    assert!(s
+        .setpoints
+        .iter()
+        .filter(|(t, _, _)| *t > hold_t + 0.01 && *t < hold_t + 0.5)
+        .all(|(_, vx, _)| *vx == 0.0));
     eprintln!(
-        "setpoints at the autopilot: {} in {:.1} s",
-        ap.setpoints_received,
-        ap.time_s()
+        "LiDAR unplugged → HOLD logged after {:.3} s, first held setpoint at the autopilot after \
+         {first_hold:?} s; SIGTERM → exit {exit_s:?} s",
+        held - unplugged
     );
-    assert!(ap.setpoints_received > 0 && ap.setpoints_rejected == 0);
-    assert!(text.contains("final phase Active"), "{text}");
+    assert!(resumed, "never resumed after the LiDAR came back");
+    assert_eq!(
+        s.main_mode,
+        codec::PX4_MAIN_MODE_AUTO,
+        "released to AUTO.LOITER on exit"
+    );
+    assert!(text.contains("scan-to-setpoint p50"), "{text}");
 }
 
 #[test]

@@ -9,3 +9,20 @@ pub mod segments;
 pub mod sim;
 pub mod sim_record;
 pub mod sitl;
+
+/// Logs through `tracing` to stderr with timestamps: `RUST_LOG` when set, else `level`
+/// (`log.level`). A bad filter falls back to `info` with a note.
+pub fn init_logging(level: &str) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env()
+        .or_else(|_| EnvFilter::try_new(level))
+        .unwrap_or_else(|e| {
+            eprintln!("note: log.level {level:?}: {e}; logging at info");
+            EnvFilter::new("info")
+        });
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}

@@ -1,24 +1,26 @@
-//! `morphoplan run --lidar SOURCE [--mavlink ENDPOINT] …`: the onboard daemon. LiDAR thread →
-//! planner worker at 10 Hz → setpoints to PX4 over MAVLink at `link.setpoint_rate_hz`; link
-//! events as they happen and a status line about once a second on stderr; Ctrl-C (SIGINT)
-//! or SIGTERM, or `--duration`, ends it cleanly: the autopilot is asked to hold
-//! (AUTO.LOITER), the worker is joined and the flight record closed.
+//! `morphoplan run --lidar SOURCE [--mavlink ENDPOINT] …`: the onboard daemon on a tokio
+//! runtime (see `morphoplan::daemon::shell`). Errors at start (a bad endpoint, a port in use,
+//! a LiDAR that cannot be opened, a bad reference) exit 2; a fault during the run exits 1; a
+//! signal or the `--duration` exits 0.
 
 use super::sim::load_world;
 use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
-use morphoplan::daemon::live::{self, Report, Status};
-use morphoplan::lidar::source::{to_body_frame, LidarSource, ScanStream, SourceError};
-use morphoplan::link::udp::{Endpoint, UdpLink};
-use morphoplan::link::LinkEvent;
-use morphoplan::perception::Scan;
+use morphoplan::daemon::lidar_feed::LidarFeed;
+use morphoplan::daemon::planner::PlannerThread;
+use morphoplan::daemon::recorder::{RecordSink, RecorderThread};
+use morphoplan::daemon::shell::{self, Options, Parts};
+use morphoplan::daemon::status::Totals;
+use morphoplan::daemon::transport::Transport;
+use morphoplan::lidar::source::LidarSource;
+use morphoplan::link::Endpoint;
+use morphoplan::pipeline::{Cycle, PlanStage};
 use morphoplan::sim::metrics::percentile;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::{self, Sender};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::process::ExitCode;
+use std::time::Instant;
+use tracing::info;
 
 /// The command line of `run`.
 pub struct RunArgs<'a> {
@@ -30,174 +32,134 @@ pub struct RunArgs<'a> {
     pub duration_s: Option<f64>,
 }
 
-/// Runs the daemon.
+impl RecordSink for FlightRecorder {
+    fn cycle(&mut self, c: &Cycle) {
+        FlightRecorder::cycle(self, c);
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), String> {
+        FlightRecorder::finish(*self).map_err(|e| format!("{e:#}"))
+    }
+}
+
+/// Runs the daemon; exit 0 on a clean stop, 1 after a fault.
 ///
 /// # Errors
-/// A bad LiDAR source or MAVLink endpoint, a port in use, an unreadable reference or
-/// config, an unwritable record, a socket error during the run.
-pub fn run(a: &RunArgs) -> Result<()> {
+/// Anything wrong at start: endpoint, port, LiDAR source or device, reference, record.
+pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let cfg = &a.config;
     let endpoint: Endpoint = a.mavlink.parse()?;
-    let link = UdpLink::open(&endpoint)?;
     let src: LidarSource = a.lidar.parse()?;
-    let stream = src
-        .open(&cfg.lidar, Instant::now())
-        .with_context(|| format!("opening {}", a.lidar))?;
     let waypoints = match a.reference {
         Some(p) => Some(load_world(Some(p))?.reference.waypoints_m),
         None => None,
     };
-    let mut rec = match a.record {
-        Some(p) => Some(FlightRecorder::create_with_reference(
-            p,
-            cfg,
-            waypoints.as_deref(),
-        )?),
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    let epoch = Instant::now();
+    let (transport, peer) = rt.block_on(Transport::open(&endpoint))?;
+    let stream = src
+        .open(&cfg.lidar, epoch)
+        .with_context(|| format!("opening the LiDAR {}", a.lidar))?;
+    let recorder = match a.record {
+        Some(p) => {
+            let r = FlightRecorder::create_with_reference(p, cfg, waypoints.as_deref())?;
+            Some(RecorderThread::spawn(Box::new(r))?)
+        }
         None => None,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))
-            .context("installing the signal handler")?;
-    }
-    let (tx, rx) = mpsc::channel();
-    let lidar = spawn_lidar(stream, cfg.clone(), tx, Arc::clone(&stop));
-    eprintln!(
-        "run: MAVLink on {} ({}), LiDAR {}, reference {}; Ctrl-C stops",
-        link.local_addr()?,
+    info!(
+        "run: MAVLink {} ({}), LiDAR {}, reference {}; autonomy: request_offboard {}, arm {}",
+        transport.describe(),
         a.mavlink,
         a.lidar,
         if waypoints.is_some() {
             "from file"
         } else {
-            "hold the first position"
-        }
-    );
-    let totals = live::run(
-        cfg,
-        link,
-        rx,
-        waypoints,
-        &stop,
-        a.duration_s,
-        &mut |r| match r {
-            Report::Event(t, e) => eprintln!("  t {t:6.2} s  {}", describe(e)),
-            Report::Status(s) => eprintln!("{}", status_line(s)),
-            Report::Cycle(c) => {
-                if let Some(r) = rec.as_mut() {
-                    r.cycle(c);
-                }
-            }
+            "hold where engaged"
         },
+        cfg.link.request_offboard,
+        cfg.link.arm
     );
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let _ = lidar.join();
-    let totals = totals.context("MAVLink link")?;
-    let solve = if totals.solve_ms.is_empty() {
+    let parts = Parts {
+        transport,
+        peer,
+        lidar: LidarFeed::spawn(stream, cfg.lidar.clone(), a.lidar.to_string(), epoch)?,
+        planner: PlannerThread::spawn(PlanStage::new(cfg, cfg, waypoints))?,
+        recorder,
+    };
+    let opts = Options {
+        epoch,
+        duration_s: a.duration_s,
+    };
+    let totals = rt.block_on(shell::run(cfg, parts, opts))?;
+    println!("{}", summary(&totals));
+    Ok(match &totals.fault {
+        Some(f) => {
+            eprintln!("error: stopped after a fault: {f}");
+            ExitCode::from(1)
+        }
+        None => ExitCode::SUCCESS,
+    })
+}
+
+/// The one-line summary on stdout.
+pub fn summary(t: &Totals) -> String {
+    let p = |v: &[f64], q: f64| percentile(v, q);
+    let solve = if t.solve_ms.is_empty() {
         "no solve".to_string()
     } else {
         format!(
             "solve p50 {:.1} ms, p99 {:.1} ms",
-            percentile(&totals.solve_ms, 50.0),
-            percentile(&totals.solve_ms, 99.0)
+            p(&t.solve_ms, 50.0),
+            p(&t.solve_ms, 99.0)
         )
     };
-    println!(
-        "run: {:.1} s, {} planner cycles ({solve}), {} setpoints ({:.1} Hz), \
-         {} datagrams without MAVLink, final phase {}",
-        totals.duration_s,
-        totals.cycles,
-        totals.setpoints_sent,
-        totals.setpoints_sent as f64 / totals.duration_s.max(1e-9),
-        totals.garbage_datagrams,
-        totals.final_phase
-    );
-    if let Some(r) = rec {
-        r.finish()?;
-    }
-    Ok(())
-}
-
-/// The LiDAR thread: scans in the body frame onto `tx`; a file plays at `lidar.rate_hz`.
-fn spawn_lidar(
-    mut stream: ScanStream,
-    cfg: Config,
-    tx: Sender<Scan>,
-    stop: Arc<AtomicBool>,
-) -> std::thread::JoinHandle<()> {
-    std::thread::spawn(move || {
-        let paced = matches!(stream, ScanStream::Buffered(_));
-        let period = Duration::from_secs_f64(1.0 / cfg.lidar.rate_hz.max(1e-3));
-        while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-            match stream.next_scan() {
-                Ok(Some(mut s)) => {
-                    to_body_frame(&mut s, &cfg.lidar);
-                    if tx.send(s).is_err() {
-                        break;
-                    }
-                    if paced {
-                        std::thread::sleep(period);
-                    }
-                }
-                Ok(None) => {
-                    eprintln!("note: the LiDAR source ended: no new plans from here on");
-                    break;
-                }
-                Err(e @ SourceError::Silent { .. }) => eprintln!("warning: {e}"),
-                Err(e) => {
-                    eprintln!("error: LiDAR: {e}");
-                    break;
-                }
-            }
-        }
-    })
-}
-
-fn describe(e: &LinkEvent) -> String {
-    match e {
-        LinkEvent::AutopilotFound {
-            system_id,
-            component_id,
-        } => format!("autopilot found: system {system_id}, component {component_id}"),
-        LinkEvent::Streaming => "streaming setpoints (holding the current position)".into(),
-        LinkEvent::OffboardRequested { attempt } => format!("OFFBOARD requested (try {attempt})"),
-        LinkEvent::ArmRequested { attempt } => format!("arming (try {attempt})"),
-        LinkEvent::CommandAck { command, result } => format!("COMMAND_ACK {command:?}: {result:?}"),
-        LinkEvent::OffboardConfirmed => "OFFBOARD confirmed by HEARTBEAT".into(),
-        LinkEvent::Armed => "armed: flying the planner's setpoints".into(),
-        LinkEvent::Holding(r) => {
-            format!("HOLD ({r:?}): no new plans, holding the last position setpoint")
-        }
-        LinkEvent::Resumed => "telemetry fresh again: flying plans".into(),
-        LinkEvent::StatusText(t) => format!("autopilot says: {t}"),
-    }
-}
-
-fn status_line(s: &Status) -> String {
-    let mode = match s.main_mode {
-        Some(6) => "OFFBOARD".to_string(),
-        Some(m) => format!("main mode {m}"),
-        None => "no autopilot".into(),
-    };
-    let age = |a: Option<f64>| a.map_or("-".to_string(), |a| format!("{a:.2} s"));
-    let pose = s.state.map_or("no fresh state".to_string(), |x| {
+    let latency = if t.scan_to_setpoint_ms.is_empty() {
+        "no plan flown".to_string()
+    } else {
         format!(
-            "north {:6.2}  east {:6.2}  alt {:4.2}  joint {:4.2} rad",
-            x[0], x[1], -x[2], x[12]
+            "scan-to-setpoint p50 {:.1} ms, p99 {:.1} ms",
+            p(&t.scan_to_setpoint_ms, 50.0),
+            p(&t.scan_to_setpoint_ms, 99.0)
         )
-    });
+    };
     format!(
-        "  t {:6.1} s  {}  {}{}  telemetry {}  {}  setpoints {:4.1} Hz  scan {}  cycles {}  solve {}  peer {}",
-        s.t_s,
-        s.phase,
-        mode,
-        if s.armed { " armed" } else { "" },
-        age(s.telemetry_age_s),
-        pose,
-        s.setpoint_rate_hz,
-        age(s.scan_age_s),
-        s.cycles,
-        s.last_solve_ms.map_or("-".to_string(), |m| format!("{m:.1} ms")),
-        s.peer.map_or("-".to_string(), |p| p.to_string()),
+        "run: {:.1} s, {} planner cycles ({solve}), {latency}, {} setpoints ({:.1} Hz); \
+         ignored {} datagrams from other addresses, {} messages from other systems, {} \
+         datagrams without MAVLink; {} cycles not recorded; {}; final phase {}",
+        t.duration_s,
+        t.cycles,
+        t.setpoints_sent,
+        t.setpoints_sent as f64 / t.duration_s.max(1e-9),
+        t.foreign_datagrams,
+        t.foreign_messages,
+        t.garbage_datagrams,
+        t.record_dropped,
+        resources(),
+        t.final_phase
+    )
+}
+
+/// CPU time and peak memory of this process (Linux /proc; "-" elsewhere).
+fn resources() -> String {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    // Fields 14 and 15 (utime, stime) after the parenthesized command name, in clock ticks.
+    let after = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+    let cpu = ticks(11).zip(ticks(12)).map(|(u, s)| (u + s) / 100.0);
+    let hwm = status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse::<f64>().ok());
+    format!(
+        "cpu {}, peak memory {}",
+        cpu.map_or("-".into(), |c| format!("{c:.2} s")),
+        hwm.map_or("-".into(), |k| format!("{:.1} MB", k / 1024.0))
     )
 }

@@ -1,35 +1,37 @@
-//! The companion's one cycle, shared by `run` (wall clock) and `sitl` (simulated time):
-//! datagrams in → offboard state machine; at 10 Hz scan → `SegmentExtractor::extract` →
-//! `Planner::step` (as [`crate::sim::runner`] does); every poll the latest plan sampled at
-//! t + `link.setpoint_lead_s` → offboard → MAVLink frames out. No socket and no clock here.
+//! The companion's link side, shared by `run` (wall clock) and the in-process `sitl`
+//! (simulated time): datagrams or serial bytes in → peer discipline → the offboard state
+//! machine; finished planner cycles in; MAVLink frames out. No socket and no clock here.
 
 use crate::config::Config;
-use crate::link::codec::{self, Framer};
+use crate::link::codec::{self, Framer, MavHeader, MavMessage};
+use crate::link::peer::PeerLock;
 use crate::link::{setpoint, Offboard};
 use crate::model::State;
-use crate::mpc::{Clock, Plan};
+use crate::mpc::Clock;
 use crate::perception::Scan;
 use crate::pipeline::{Cycle, PlanStage};
+use std::net::SocketAddr;
 
-/// The link side: offboard state machine, framing, the latest plan sampled at t + lead.
+/// The link side: peer lock, offboard state machine, framing, counters.
 pub struct LinkStage {
     offboard: Offboard,
     framer: Framer,
-    plan: Option<Plan>,
+    peer: PeerLock,
     lead_s: f64,
     /// Datagrams that held no MAVLink message.
-    pub garbage_datagrams: usize,
+    pub garbage_datagrams: u64,
     /// SET_POSITION_TARGET_LOCAL_NED messages sent.
-    pub setpoints_sent: usize,
+    pub setpoints_sent: u64,
 }
 
 impl LinkStage {
-    pub fn new(cfg: &Config) -> Self {
+    /// `peer`: [`PeerLock::learning`] for `udpin:` and serial, [`PeerLock::fixed`] for `udpout:`.
+    pub fn new(cfg: &Config, peer: PeerLock) -> Self {
         let system_id = u8::try_from(cfg.link.system_id).unwrap_or(1);
         Self {
             offboard: Offboard::new(cfg),
             framer: Framer::new(system_id, codec::COMPANION_COMPONENT_ID),
-            plan: None,
+            peer,
             lead_s: cfg.link.setpoint_lead_s,
             garbage_datagrams: 0,
             setpoints_sent: 0,
@@ -44,15 +46,49 @@ impl LinkStage {
         &mut self.offboard
     }
 
-    /// One received datagram at `t_s`.
-    pub fn receive(&mut self, bytes: &[u8], t_s: f64) {
+    /// The peer lock and its counts.
+    pub fn peer(&self) -> &PeerLock {
+        &self.peer
+    }
+
+    /// Where frames go (None before the autopilot was heard on `udpin:`).
+    pub fn destination(&self) -> Option<SocketAddr> {
+        self.peer.destination()
+    }
+
+    /// One datagram from `from` at `t_s`. Before the lock any sender is read; the sender of
+    /// the autopilot's first HEARTBEAT becomes the only address read and answered.
+    pub fn receive_datagram(&mut self, bytes: &[u8], from: SocketAddr, t_s: f64) {
+        if !self.peer.admits(from) {
+            return;
+        }
         let msgs = codec::decode_datagram(bytes);
         if msgs.is_empty() {
             self.garbage_datagrams += 1;
         }
-        for (h, m) in &msgs {
+        self.receive_messages(&msgs, t_s);
+        if let Some(t) = self.offboard.target() {
+            let from_autopilot = msgs.iter().any(|(h, m)| {
+                matches!(m, MavMessage::HEARTBEAT(_))
+                    && h.system_id == u32::from(t.system_id)
+                    && h.component_id == t.component_id
+            });
+            if from_autopilot {
+                self.peer.lock(from);
+            }
+        }
+    }
+
+    /// Decoded messages (a serial line's, or a datagram's) at `t_s`.
+    pub fn receive_messages(&mut self, msgs: &[(MavHeader, MavMessage)], t_s: f64) {
+        for (h, m) in msgs {
             self.offboard.handle(h, m, t_s);
         }
+    }
+
+    /// A LiDAR revolution arrived at `t_s`.
+    pub fn note_scan(&mut self, t_s: f64) {
+        self.offboard.note_scan(t_s);
     }
 
     /// The vehicle state when telemetry is fresh.
@@ -60,55 +96,64 @@ impl LinkStage {
         self.offboard.vehicle_state(t_s)
     }
 
-    /// Takes a finished cycle: its plan becomes the latest (when the planner accepted the
-    /// input), and the cycle's setpoint is filled in.
-    pub fn take_cycle(&mut self, c: &mut Cycle) {
-        if let Ok(o) = &c.output {
-            self.plan = Some(o.plan.clone());
-        }
-        c.setpoint = match &self.plan {
-            Some(p) => setpoint::sample(p, c.t_s + self.lead_s),
-            None => self.offboard.last_sent().unwrap_or_default(),
+    /// Takes a finished cycle: its plan is offered to the link (flown only when it starts in
+    /// the current OFFBOARD session), and the cycle's setpoint becomes the plan's at t + lead,
+    /// or else the setpoint the link is sending. Returns whether the plan was taken.
+    pub fn take_cycle(&mut self, c: &mut Cycle) -> bool {
+        let taken = match &c.output {
+            Ok(o) => self.offboard.offer_plan(&o.plan),
+            Err(_) => false,
         };
+        c.setpoint = match (&c.output, taken) {
+            (Ok(o), true) => setpoint::sample(&o.plan, c.t_s + self.lead_s),
+            _ => self.offboard.last_sent().unwrap_or(c.setpoint),
+        };
+        taken
     }
 
-    /// The frames to send at `t_s` (one message per datagram).
+    /// The frames to send at `t_s` (one message per frame).
     pub fn outgoing(&mut self, t_s: f64) -> Vec<Vec<u8>> {
-        if let Some(p) = &self.plan {
-            self.offboard
-                .set_setpoint(setpoint::sample(p, t_s + self.lead_s));
-        }
         let msgs = self.offboard.poll(t_s);
+        self.frame_all(&msgs)
+    }
+
+    fn frame_all(&mut self, msgs: &[MavMessage]) -> Vec<Vec<u8>> {
         self.setpoints_sent += msgs
             .iter()
-            .filter(|m| matches!(m, codec::MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)))
-            .count();
+            .filter(|m| matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)))
+            .count() as u64;
         msgs.iter().map(|m| self.framer.frame(m)).collect()
     }
 
-    /// The frames to send on shutdown (ask the autopilot to hold).
-    pub fn release(&mut self) -> Vec<Vec<u8>> {
-        let msgs = self.offboard.release();
-        msgs.iter().map(|m| self.framer.frame(m)).collect()
+    /// The frames to send on shutdown at `t_s` (a hold mode, only while in OFFBOARD).
+    pub fn release(&mut self, t_s: f64) -> Vec<Vec<u8>> {
+        let msgs = self.offboard.release(t_s);
+        self.frame_all(&msgs)
     }
 }
 
-/// Both stages on one thread (`sitl`).
+/// Both stages on one thread (the in-process `sitl`).
 pub struct Companion {
     pub plan: PlanStage,
     pub link: LinkStage,
 }
 
 impl Companion {
-    pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
+    pub fn new(
+        cfg: &Config,
+        planner_cfg: &Config,
+        waypoints: Option<Vec<[f64; 3]>>,
+        peer: PeerLock,
+    ) -> Self {
         Self {
             plan: PlanStage::new(cfg, planner_cfg, waypoints),
-            link: LinkStage::new(cfg),
+            link: LinkStage::new(cfg, peer),
         }
     }
 
-    /// One planner cycle on `scan` at `t_s`; None without a fresh vehicle state.
+    /// One planner cycle on `scan`, which arrived at `t_s`; None without a fresh state.
     pub fn plan_cycle(&mut self, scan: &Scan, t_s: f64, clock: &dyn Clock) -> Option<Cycle> {
+        self.link.note_scan(t_s);
         let x = self.link.state(t_s)?;
         let mut c = self.plan.cycle(x, scan, t_s, clock);
         self.link.take_cycle(&mut c);

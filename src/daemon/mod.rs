@@ -1,7 +1,14 @@
-//! The daemon shell (DESIGN.md §1, §2): the companion cycle, and the loops that drive it —
-//! `sitl` on simulated time against the simulated autopilot, `run` on the wall clock against
-//! PX4. Plain std threads and sockets, no async runtime.
+//! The daemon's shells: the companion's link side shared by `run` and the in-process `sitl`
+//! ([`companion`]); `run` on a tokio runtime ([`shell`], [`transport`], with the planner, the
+//! LiDAR and the recorder on their own threads); the in-process `sitl` in lock step on
+//! simulated time ([`sitl`]); and `sitl --mavlink`, the simulated vehicle served in real time
+//! the way PX4 SITL serves a companion ([`px4_sitl`]). This is the only tokio code.
 
 pub mod companion;
-pub mod live;
+pub mod lidar_feed;
+pub mod planner;
+pub mod recorder;
+pub mod shell;
 pub mod sitl;
+pub mod status;
+pub mod transport;

@@ -5,6 +5,9 @@
 //! reports), and sends heartbeat, setpoints and commands. The companion listens like on PX4's
 //! port 14540 and the autopilot sends to it, so the companion learns its peer as with PX4.
 //!
+//! The simulated vehicle has no pilot, so the companion runs with `link.request_offboard` and
+//! `link.arm` on: it asks for OFFBOARD and arms by itself, as a user who opted in would have it.
+//!
 //! The sockets are real; only the clock is simulated, so a run does not depend on machine
 //! load except through the planner's budget (`sim.wall_clock_budget`, as in `sim`) and a
 //! datagram that loopback delivers one plant step late.
@@ -12,7 +15,9 @@
 use super::companion::Companion;
 use crate::config::Config;
 use crate::link::codec::{self, Framer};
-use crate::link::udp::{Endpoint, UdpError, UdpLink};
+use crate::link::peer::PeerLock;
+use crate::link::udp::{UdpError, UdpLink};
+use crate::link::Endpoint;
 use crate::link::Phase;
 use crate::model::ix;
 use crate::model::VehicleParams;
@@ -52,9 +57,9 @@ struct Sockets {
 }
 
 fn sockets() -> Result<Sockets, UdpError> {
-    let companion = UdpLink::open(&Endpoint::Listen(([127, 0, 0, 1], 0).into()))?;
+    let companion = UdpLink::open(&Endpoint::UdpIn(([127, 0, 0, 1], 0).into()))?;
     let to = companion.local_addr()?.to_string();
-    let autopilot = UdpLink::open(&Endpoint::Connect(to))?;
+    let autopilot = UdpLink::open(&Endpoint::UdpOut(to))?;
     Ok(Sockets {
         companion,
         autopilot,
@@ -72,11 +77,15 @@ pub fn run(
     clock: &dyn Clock,
     observer: &mut dyn FnMut(&Cycle),
 ) -> Result<SitlResult, UdpError> {
+    let mut cfg = cfg.clone();
+    cfg.link.request_offboard = true;
+    cfg.link.arm = true;
+    let cfg = &cfg;
     let planner_cfg = runner::planner_config(cfg);
     let prm = VehicleParams::from(&cfg.vehicle);
     let x0 = world.start_state();
     let wps = world.reference.waypoints_m.clone();
-    let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()));
+    let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()), PeerLock::learning());
     let mut ap = SimAutopilot::new(cfg, x0);
     let mut ap_framer = Framer::new(autopilot::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
@@ -92,7 +101,7 @@ pub fn run(
         if st.plant_step(world, &prm, &x, t) {
             break;
         }
-        while let Some(d) = sk.autopilot.try_recv()? {
+        while let Some((d, _)) = sk.autopilot.try_recv()? {
             for (h, m) in codec::decode_datagram(d) {
                 ap.handle(&h, &m);
             }
@@ -101,8 +110,8 @@ pub fn run(
         for m in ap.drain_outbox() {
             fig.datagrams_to_companion += usize::from(sk.autopilot.send(&ap_framer.frame(&m))?);
         }
-        while let Some(d) = sk.companion.try_recv()? {
-            comp.link.receive(d, t);
+        while let Some((d, from)) = sk.companion.try_recv()? {
+            comp.link.receive_datagram(d, from, t);
         }
         if step % plan_every == 0 {
             let scan = lidar.scan(
@@ -116,8 +125,11 @@ pub fn run(
                 observer(&c);
             }
         }
+        let to = comp.link.destination();
         for f in comp.link.outgoing(t) {
-            fig.datagrams_to_autopilot += usize::from(sk.companion.send(&f)?);
+            if let Some(to) = to {
+                fig.datagrams_to_autopilot += usize::from(sk.companion.send_to(&f, to)?);
+            }
         }
         note_phases(&mut fig, &ap, comp.link.offboard().phase(), t);
     }

@@ -96,6 +96,19 @@ impl Telemetry {
         self.position.map(|(t, _, _)| t_s - t)
     }
 
+    /// Seconds since the older of the last LOCAL_POSITION_NED and the last ATTITUDE: the
+    /// state is as old as its oldest part. None before both arrived.
+    pub fn state_age_s(&self, t_s: f64) -> Option<f64> {
+        let (tp, _, _) = self.position?;
+        let (ta, _, _) = self.attitude?;
+        Some(t_s - tp.min(ta))
+    }
+
+    /// The last joint command (rad), which the servo is moving to.
+    pub fn joint_command_rad(&self) -> f64 {
+        self.alpha_cmd_rad
+    }
+
     /// The last position (NED), if any.
     pub fn position_ned_m(&self) -> Option<[f64; 3]> {
         self.position.map(|(_, p, _)| p)

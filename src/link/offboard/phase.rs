@@ -1,0 +1,144 @@
+//! The link's phases, why it holds, and the events it reports.
+
+use mavlink::dialects::common::{MavCmd, MavResult};
+
+/// Where the link is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// No autopilot HEARTBEAT, or no fresh position and attitude: nothing is streamed.
+    WaitingForAutopilot,
+    /// The pilot (or the autopilot) has control: setpoints follow the vehicle's position and
+    /// heading at rest, so engaging OFFBOARD causes no jump.
+    Following,
+    /// `link.request_offboard`: DO_SET_MODE OFFBOARD sent, waiting for HEARTBEAT to show it.
+    RequestingOffboard,
+    /// `link.arm`: in OFFBOARD and disarmed, ARM sent.
+    Arming,
+    /// In OFFBOARD and armed with fresh telemetry and a fresh scan: the planner's setpoints.
+    Active,
+    /// In OFFBOARD and armed, but something is stale: brake and hold, no plan is flown.
+    Hold(HoldReason),
+}
+
+/// Why the link holds while in OFFBOARD.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HoldReason {
+    /// The newest LiDAR revolution is older than `safety.scan_timeout_s` (resumes on a fresh one).
+    StaleScan,
+    /// No LOCAL_POSITION_NED or ATTITUDE for `link.telemetry_timeout_s` (resumes when fresh).
+    StaleTelemetry,
+    /// No autopilot HEARTBEAT for `link.heartbeat_timeout_s` (resumes when it is back and
+    /// still shows OFFBOARD and armed).
+    AutopilotLost,
+    /// A task of the daemon failed; the daemon is stopping (final).
+    Fault,
+}
+
+impl HoldReason {
+    /// A short description for logs and STATUSTEXT.
+    pub fn describe(self) -> &'static str {
+        match self {
+            HoldReason::StaleScan => "LiDAR scan stale",
+            HoldReason::StaleTelemetry => "telemetry stale",
+            HoldReason::AutopilotLost => "autopilot heartbeat lost",
+            HoldReason::Fault => "daemon fault",
+        }
+    }
+}
+
+/// What happened, for the log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LinkEvent {
+    AutopilotFound {
+        system_id: u8,
+        component_id: u8,
+    },
+    /// Streaming setpoints that follow the vehicle.
+    Following,
+    /// Position or attitude went stale outside OFFBOARD: the stream stops.
+    TelemetryLost,
+    OffboardRequested {
+        attempt: u32,
+    },
+    ArmRequested {
+        attempt: u32,
+    },
+    CommandAck {
+        command: MavCmd,
+        result: MavResult,
+    },
+    /// The command was sent `attempts` times without the autopilot confirming it; the daemon
+    /// no longer asks.
+    CommandGaveUp {
+        command: MavCmd,
+        attempts: u32,
+    },
+    OffboardConfirmed,
+    /// OFFBOARD and armed: plans are flown, each from the state measured after this point.
+    Engaged,
+    Holding(HoldReason),
+    /// The hold's cause cleared: plans are flown again, from the state measured now.
+    Resumed,
+    /// The autopilot left OFFBOARD or disarmed (the pilot or a failsafe took over): back to
+    /// following; the daemon never asks for OFFBOARD or arms again by itself.
+    TakenOver {
+        main_mode: u8,
+        armed: bool,
+    },
+    AutopilotLost,
+    AutopilotBack,
+    /// A STATUSTEXT from the autopilot.
+    StatusText(String),
+}
+
+impl LinkEvent {
+    /// Whether the event reports a fault (logged as a warning).
+    pub fn is_fault(&self) -> bool {
+        matches!(
+            self,
+            LinkEvent::TelemetryLost
+                | LinkEvent::CommandGaveUp { .. }
+                | LinkEvent::Holding(_)
+                | LinkEvent::AutopilotLost
+        ) || matches!(self, LinkEvent::CommandAck { result, .. }
+                if *result != MavResult::MAV_RESULT_ACCEPTED)
+    }
+}
+
+/// What the link knows at one instant (from HEARTBEAT, EXTENDED_SYS_STATE, the telemetry
+/// and the scan ages).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Situation {
+    /// A HEARTBEAT from the autopilot within `heartbeat_timeout_s`.
+    pub heartbeat: bool,
+    /// Position and attitude within `telemetry_timeout_s`.
+    pub telemetry: bool,
+    /// A LiDAR revolution within `scan_timeout_s`.
+    pub scan: bool,
+    /// The last HEARTBEAT shows OFFBOARD (only meaningful with `heartbeat`).
+    pub offboard: bool,
+    pub armed: bool,
+    /// EXTENDED_SYS_STATE says in the air (false when landed or unknown).
+    pub in_air: bool,
+    pub main_mode: u8,
+}
+
+/// The phase of an OFFBOARD session (in OFFBOARD and armed): the first stale input holds.
+pub(super) fn session_phase(s: &Situation, fault: bool) -> Phase {
+    if fault {
+        Phase::Hold(HoldReason::Fault)
+    } else if !s.heartbeat {
+        Phase::Hold(HoldReason::AutopilotLost)
+    } else if !s.telemetry {
+        Phase::Hold(HoldReason::StaleTelemetry)
+    } else if !s.scan {
+        Phase::Hold(HoldReason::StaleScan)
+    } else {
+        Phase::Active
+    }
+}
+
+/// Whether `p` is part of an OFFBOARD session.
+pub(super) fn in_session(p: Phase) -> bool {
+    matches!(p, Phase::Active | Phase::Hold(_))
+}

@@ -1,0 +1,155 @@
+//! The failsafes of the offboard state machine, each driven on a fake clock: a stale scan, a
+//! lost autopilot HEARTBEAT, stale telemetry and a daemon fault each stop the plan at once and
+//! brake to a hold at the current heading (warned, with a STATUSTEXT); fresh inputs resume
+//! from where the vehicle is, without a setpoint jump.
+
+#[path = "support/script.rs"]
+mod script;
+
+use morphoplan::config::Config;
+use morphoplan::link::codec;
+use morphoplan::link::{HoldReason, LinkEvent, Offboard, Phase};
+use script::*;
+
+/// Engaged by the pilot and flying a plan north at 1 m/s from the vehicle.
+fn flying_a_plan() -> (Offboard, Script) {
+    let mut link = Offboard::new(&Config::default());
+    let mut s = Script::flying();
+    engaged(&mut link, &mut s);
+    assert!(link.offer_plan(&plan_from(s.t, s.position)));
+    s.run(&mut link, 0.3);
+    assert!(s.last_setpoint().vx > 0.5, "flying the plan");
+    (link, s)
+}
+
+fn holding(link: &Offboard) -> Option<HoldReason> {
+    match link.phase() {
+        Phase::Hold(r) => Some(r),
+        _ => None,
+    }
+}
+
+#[test]
+fn a_stale_scan_brakes_to_a_hold_at_once_and_resumes_without_a_jump() {
+    let (mut link, mut s) = flying_a_plan();
+    // The vehicle moves at 0.4 m/s north, yawed 1.0 in the autopilot's frame.
+    s.velocity = [0.4, 0.0, 0.0];
+    s.yaw_ap = 1.0;
+    s.scans = false;
+    let last_scan = s.t - 0.01;
+    let took = s
+        .run_until(&mut link, 1.0, |l| l.phase() != Phase::Active)
+        .expect("never held");
+    // THEN within safety.scan_timeout_s (0.3 s) of the last revolution, plus one scan period
+    assert!(s.t - last_scan <= 0.3 + 0.1 + 0.02, "held after {took} s");
+    assert_eq!(holding(&link), Some(HoldReason::StaleScan));
+    s.run(&mut link, 0.2);
+    let p = s.last_setpoint();
+    // Stopping point: 0.4²/(2·1.0) = 0.08 m ahead; at rest; the vehicle's own heading.
+    assert!(
+        (p.x - 1.08).abs() < 1e-5 && p.vx == 0.0 && p.afx == 0.0,
+        "{p:?}"
+    );
+    assert!((p.yaw - 1.0).abs() < 1e-6, "heading kept: {}", p.yaw);
+    let ev = link.drain_events();
+    assert!(
+        ev.contains(&LinkEvent::Holding(HoldReason::StaleScan)),
+        "{ev:?}"
+    );
+    assert!(ev.iter().any(|e| e.is_fault()));
+    assert!(statustexts(&s)
+        .iter()
+        .any(|t| t.contains("HOLD, LiDAR scan stale")));
+    // An old plan offered now is not flown, even after the scans return.
+    link.offer_plan(&plan_from(s.t - 1.0, [1.0, 2.0, -1.5]));
+    s.scans = true;
+    let t_back = s.t;
+    s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
+        .expect("never resumed");
+    // A plan from a state measured during the hold: not flown.
+    assert!(!link.offer_plan(&plan_from(s.t - 0.05, [1.0, 2.0, -1.5])));
+    s.run(&mut link, 0.3);
+    for (_, q) in s.setpoints_since(t_back) {
+        assert_eq!((q.x, q.vx), (p.x, 0.0), "no jump on resume: {q:?}");
+    }
+}
+
+#[test]
+fn a_lost_heartbeat_holds_and_warns() {
+    let (mut link, mut s) = flying_a_plan();
+    s.heartbeat = false;
+    let took = s
+        .run_until(&mut link, 5.0, |l| l.phase() != Phase::Active)
+        .expect("never held");
+    // link.heartbeat_timeout_s is 3 s; HEARTBEAT came every 0.5 s.
+    assert!((2.4..=3.1).contains(&took), "{took}");
+    assert_eq!(holding(&link), Some(HoldReason::AutopilotLost));
+    let ev = link.drain_events();
+    assert!(ev.contains(&LinkEvent::AutopilotLost));
+    s.run(&mut link, 0.5);
+    assert_eq!(s.last_setpoint().vx, 0.0);
+    // It comes back, still in OFFBOARD and armed: planning resumes from the vehicle.
+    s.heartbeat = true;
+    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Active)
+        .expect("resumed");
+    assert!(link.drain_events().contains(&LinkEvent::AutopilotBack));
+}
+
+#[test]
+fn stale_telemetry_holds_the_last_setpoint_and_resumes_without_a_jump() {
+    let (mut link, mut s) = flying_a_plan();
+    s.telemetry = false;
+    s.run_until(&mut link, 1.0, |l| l.phase() != Phase::Active)
+        .expect("never held");
+    assert_eq!(holding(&link), Some(HoldReason::StaleTelemetry));
+    assert!(link.vehicle_state(s.t).is_none());
+    let t_hold = s.t - DT;
+    let before = s
+        .setpoints_since(0.0)
+        .into_iter()
+        .rfind(|(t, _)| *t < t_hold)
+        .unwrap()
+        .1;
+    s.run(&mut link, 0.5);
+    let held = s.last_setpoint();
+    // Without a fresh state: the last setpoint sent, at rest.
+    assert_eq!((held.x, held.vx, held.afx), (before.x, 0.0, 0.0));
+    // Telemetry returns: the first setpoints equal the hold, not the old plan's.
+    s.telemetry = true;
+    let t_back = s.t;
+    s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
+        .expect("resumed");
+    s.run(&mut link, 0.5);
+    for (_, q) in s.setpoints_since(t_back) {
+        assert_eq!((q.x, q.vx), (held.x, 0.0), "jump on resume: {q:?}");
+    }
+    assert!(link.offer_plan(&plan_from(s.t, s.position)));
+}
+
+#[test]
+fn a_fault_holds_for_good() {
+    let (mut link, mut s) = flying_a_plan();
+    link.fault();
+    s.run(&mut link, 0.05);
+    assert_eq!(holding(&link), Some(HoldReason::Fault));
+    s.run(&mut link, 1.0);
+    assert_eq!(holding(&link), Some(HoldReason::Fault));
+    assert_eq!(s.last_setpoint().vx, 0.0);
+    assert!(
+        !link.offer_plan(&plan_from(s.t, s.position)),
+        "no plan in a fault hold"
+    );
+}
+
+#[test]
+fn a_hold_is_not_left_for_the_pilot_mode_by_the_link() {
+    // GIVEN a stale-scan hold WHEN the pilot leaves OFFBOARD THEN following, taken over.
+    let (mut link, mut s) = flying_a_plan();
+    s.scans = false;
+    s.run(&mut link, 0.6);
+    assert!(holding(&link).is_some());
+    s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
+    s.run(&mut link, 0.6);
+    assert_eq!(link.phase(), Phase::Following);
+    assert!(link.release(s.t).is_empty());
+}
