@@ -100,8 +100,12 @@ enum Command {
         duration: Option<f64>,
     },
     /// The daemon against a simulated PX4-like autopilot over loopback UDP (MAVLink), with the
-    /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time. Summary as
-    /// `sim` plus the link's figures; exit 0/1/2 as `sim`.
+    /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time (in one process,
+    /// with link.request_offboard and link.arm on). With --mavlink and --lidar-pty it instead
+    /// serves the simulated vehicle in real time to a `morphoplan run` in another process, as
+    /// PX4 SITL does: MAVLink from the autopilot (starting landed, disarmed, POSCTL) and the
+    /// ray-cast LiDAR as an RPLIDAR on a pty; SIGTERM or Ctrl-C prints the flight summary.
+    /// Summary as `sim` plus the link's figures; exit 0/1/2 as `sim`.
     Sitl {
         /// The scenario file; omit for the bundled narrow_window.
         scenario: Option<PathBuf>,
@@ -118,8 +122,23 @@ enum Command {
         #[arg(long)]
         realtime: bool,
         /// Write a flight record (MCAP).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "mavlink")]
         record: Option<PathBuf>,
+        /// Serve the vehicle to a companion process: udpout:HOST:PORT (e.g.
+        /// udpout:127.0.0.1:14540, where `run` listens) or udpin:HOST:PORT.
+        #[arg(long, requires = "lidar_pty")]
+        mavlink: Option<String>,
+        /// With --mavlink: the path where the RPLIDAR device appears (a symlink to a pty),
+        /// for `run --lidar rplidar:PATH`.
+        #[arg(long, requires = "mavlink")]
+        lidar_pty: Option<PathBuf>,
+        /// With --mavlink: the LiDAR stalls (answers nothing, streams nothing) from A to B
+        /// seconds, `A:B`, to watch the companion's failsafe.
+        #[arg(long, requires = "mavlink")]
+        lidar_outage: Option<String>,
+        /// With --mavlink: stop after this many seconds (default: the scenario's duration).
+        #[arg(long, requires = "mavlink")]
+        duration: Option<f64>,
     },
     /// Re-run perception and the planner open-loop on a flight record (`sim --record`) and
     /// report solve times, SQP iterations, statuses, and how segments and plans differ from
@@ -299,7 +318,40 @@ fn run(cli: Cli) -> Result<ExitCode> {
             seed,
             json,
             realtime,
+            record: _,
+            mavlink: Some(mavlink),
+            lidar_pty: Some(lidar_pty),
+            lidar_outage,
+            duration,
+        } => {
+            let config = load_config(config.as_ref())?;
+            cli::init_logging(&config.log.level);
+            let args = cli::sitl::ServeArgs {
+                scenario: scenario.as_deref(),
+                config,
+                seed,
+                json: json.as_deref(),
+                mavlink: &mavlink,
+                lidar_pty: &lidar_pty,
+                lidar_outage: lidar_outage.as_deref(),
+                duration_s: duration,
+            };
+            let ok = cli::sitl::serve(&args)?;
+            let _ = realtime; // a served run is always in real time
+            Ok(if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Command::Sitl {
+            scenario,
+            config,
+            seed,
+            json,
+            realtime,
             record,
+            ..
         } => {
             let args = cli::sim::SimArgs {
                 config: load_config(config.as_ref())?,

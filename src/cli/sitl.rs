@@ -1,14 +1,19 @@
 //! `morphoplan sitl [SCENARIO.toml]`: the companion against the simulated autopilot over
 //! loopback UDP (MAVLink as to PX4), the scenario's ray-cast LiDAR taken from the autopilot's
 //! pose; simulated time, as fast as it computes or paced with `--realtime`; the summary of
-//! `sim` plus the link's figures.
+//! `sim` plus the link's figures. With `--mavlink … --lidar-pty …` it serves the vehicle in
+//! real time to a companion in another process instead ([`serve`]).
 
 use super::sim::{load_world, progress_line, summary, SimArgs};
 use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
+use morphoplan::config::Config;
+use morphoplan::daemon::px4_sitl::{self, ServeOptions, Served};
 use morphoplan::daemon::sitl::{self, LinkFigures};
 use morphoplan::mpc::{Clock, WallClock};
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// The link part of the summary.
 pub fn link_summary(l: &LinkFigures) -> String {
@@ -73,6 +78,85 @@ pub fn run(
     }
     if let Some(j) = json {
         let v = serde_json::json!({ "metrics": res.metrics, "link": res.link });
+        let text = serde_json::to_string_pretty(&v)?;
+        if j == "-" {
+            println!("{text}");
+        } else {
+            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
+        }
+    }
+    Ok(res.metrics.expect_met)
+}
+
+/// The command line of a served run.
+pub struct ServeArgs<'a> {
+    pub scenario: Option<&'a Path>,
+    pub config: Config,
+    pub seed: Option<u64>,
+    pub json: Option<&'a str>,
+    pub mavlink: &'a str,
+    pub lidar_pty: &'a Path,
+    pub lidar_outage: Option<&'a str>,
+    pub duration_s: Option<f64>,
+}
+
+fn parse_outage(s: &str) -> Result<(f64, f64)> {
+    let bad = || anyhow::anyhow!("--lidar-outage {s:?}: expected A:B seconds with 0 <= A < B");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (a.parse().map_err(|_| bad())?, b.parse().map_err(|_| bad())?);
+    anyhow::ensure!(a.is_finite() && b.is_finite() && 0.0 <= a && a < b, bad());
+    Ok((a, b))
+}
+
+/// The link part of a served run's summary.
+pub fn served_summary(l: &Served) -> String {
+    let at = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.2} s"));
+    format!(
+        "served: ended by {}; OFFBOARD at {}, armed at {}, airborne at {}; {} DO_SET_MODE and \
+         {} ARM received; {} setpoints ({:.1} Hz, {} rejected), interval p50 {:.1} ms, p99 {:.1} \
+         ms, max {:.1} ms, jitter (std) {:.2} ms; hold {} after the LiDAR outage began",
+        l.ended_by,
+        at(l.offboard_at_s),
+        at(l.armed_at_s),
+        at(l.airborne_at_s),
+        l.mode_requests,
+        l.arm_requests,
+        l.setpoints_received,
+        l.setpoint_rate_hz,
+        l.setpoints_rejected,
+        l.setpoint_interval_ms_p50,
+        l.setpoint_interval_ms_p99,
+        l.setpoint_interval_ms_max,
+        l.setpoint_jitter_ms,
+        at(l.hold_after_lidar_outage_s),
+    )
+}
+
+/// Serves the vehicle in real time until the goal, the time limit or SIGTERM/SIGINT; returns
+/// whether the scenario's expectations were met.
+///
+/// # Errors
+/// A bad scenario or endpoint, a socket or pty that cannot be opened, unwritable outputs.
+pub fn serve(a: &ServeArgs) -> Result<bool> {
+    let world = load_world(a.scenario)?;
+    let mut cfg = a.config.clone();
+    if let Some(s) = a.seed {
+        cfg.sim.seed = s;
+    }
+    let opts = ServeOptions {
+        mavlink: a.mavlink.parse()?,
+        lidar_pty: a.lidar_pty.to_path_buf(),
+        lidar_outage_s: a.lidar_outage.map(parse_outage).transpose()?,
+        duration_s: a.duration_s,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).context("signal handler")?;
+    }
+    let res = px4_sitl::serve(&world, &cfg, &opts, &stop)?;
+    println!("{}\n{}", summary(&res.metrics), served_summary(&res.link));
+    if let Some(j) = a.json {
+        let v = serde_json::json!({ "metrics": res.metrics, "served": res.link });
         let text = serde_json::to_string_pretty(&v)?;
         if j == "-" {
             println!("{text}");

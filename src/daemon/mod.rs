@@ -7,6 +7,7 @@
 pub mod companion;
 pub mod lidar_feed;
 pub mod planner;
+pub mod px4_sitl;
 pub mod recorder;
 pub mod shell;
 pub mod sitl;

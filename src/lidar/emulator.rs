@@ -106,6 +106,11 @@ impl Emulator {
         self.frames.queued()
     }
 
+    /// Samples of the revolution being streamed that are still to go.
+    pub fn remaining(&self) -> usize {
+        self.frames.remaining()
+    }
+
     /// The mode being streamed, if a scan is running.
     pub fn streaming(&self) -> Option<StreamKind> {
         self.streaming

@@ -1,13 +1,17 @@
 //! A simulated PX4-like autopilot that speaks the same MAVLink as PX4 (pure: messages in,
 //! messages out, time advanced by the caller). It runs the project's plant and low-level
 //! follower ([`super::plant`], [`super::follower`]) at their rates on the received
-//! setpoints, and publishes HEARTBEAT (1 Hz), LOCAL_POSITION_NED (30 Hz) and ATTITUDE (50 Hz).
+//! setpoints, and publishes HEARTBEAT (1 Hz, PX4 custom modes and the armed flag),
+//! LOCAL_POSITION_NED (30 Hz), ATTITUDE (50 Hz) and EXTENDED_SYS_STATE (2 Hz, landed or in
+//! air), and answers every command with COMMAND_ACK.
 //!
 //! Like PX4 it refuses OFFBOARD (COMMAND_ACK DENIED and a STATUSTEXT) unless setpoints have
 //! been streaming for 1 s without a gap over 0.5 s, and it leaves OFFBOARD for AUTO.LOITER
-//! when setpoints stop for 1 s (PX4's COM_OF_LOSS_T default). The vehicle starts disarmed in
-//! POSCTL, held at its start pose as on a stand at altitude (no take-off phase); once armed
-//! and outside OFFBOARD it holds the position where it was.
+//! when setpoints stop for 1 s (PX4's COM_OF_LOSS_T default). It starts disarmed in POSCTL,
+//! either held at its start pose as on a stand at altitude ([`SimAutopilot::new`], the
+//! in-process `sitl`), or on the ground ([`SimAutopilot::on_ground`]): then it sits there
+//! until armed and given a setpoint above it, takes off, and the ground stops it. Armed and
+//! outside OFFBOARD it holds the position where it was.
 
 use super::follower::Follower;
 use super::plant::Plant;
@@ -17,7 +21,8 @@ use crate::link::frames::to_autopilot;
 use crate::link::Setpoint;
 use crate::model::{ix, State, VehicleParams};
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavResult, MavSeverity, COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavCmd, MavFrame, MavLandedState, MavResult, MavSeverity, MavVtolState, COMMAND_LONG_DATA,
+    EXTENDED_SYS_STATE_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
 /// Our MAVLink system id (PX4 SITL's default).
@@ -29,6 +34,10 @@ const OFFBOARD_STREAM_S: f64 = 1.0;
 const STREAM_GAP_S: f64 = 0.5;
 /// PX4's COM_OF_LOSS_T default.
 const OFFBOARD_LOSS_S: f64 = 1.0;
+const EXTENDED_SYS_STATE_RATE_HZ: f64 = 2.0;
+/// Within this height of the ground and this slow, the vehicle is landed.
+const LANDED_HEIGHT_M: f64 = 0.05;
+const LANDED_SPEED_MPS: f64 = 0.2;
 
 /// The simulated autopilot.
 pub struct SimAutopilot {
@@ -48,11 +57,18 @@ pub struct SimAutopilot {
     setpoint: Option<(f64, Setpoint)>,
     stream_since_s: Option<f64>,
     hold: Setpoint,
-    next_s: [f64; 3],
+    /// The ground's z (NED, m) when the vehicle started on it.
+    ground_z_m: Option<f64>,
+    next_s: [f64; 4],
     outbox: Vec<MavMessage>,
     /// Setpoints received (all) and accepted.
     pub setpoints_received: usize,
     pub setpoints_rejected: usize,
+    /// DO_SET_MODE and ARM commands received.
+    pub mode_requests: usize,
+    pub arm_requests: usize,
+    /// STATUSTEXTs received (the companion's), with their receive time.
+    pub texts: Vec<(f64, String)>,
 }
 
 impl SimAutopilot {
@@ -76,11 +92,33 @@ impl SimAutopilot {
             setpoint: None,
             stream_since_s: None,
             hold: Setpoint::at_rest(&x0),
-            next_s: [0.0; 3],
+            ground_z_m: None,
+            next_s: [0.0; 4],
             outbox: Vec::new(),
             setpoints_received: 0,
             setpoints_rejected: 0,
+            mode_requests: 0,
+            arm_requests: 0,
+            texts: Vec::new(),
         }
+    }
+
+    /// A vehicle landed on the ground below `x0`'s position (NED z 0), level, at its yaw.
+    pub fn on_ground(cfg: &Config, x0: State) -> Self {
+        let mut x = crate::model::hover_state([x0[ix::PN], x0[ix::PE], 0.0], x0[ix::YAW]);
+        x[ix::ALPHA] = x0[ix::ALPHA];
+        let mut ap = Self::new(cfg, x);
+        ap.ground_z_m = Some(0.0);
+        ap
+    }
+
+    /// On the ground (EXTENDED_SYS_STATE's landed state); a vehicle on a stand never is.
+    pub fn landed(&self) -> bool {
+        let x = &self.plant.x;
+        self.ground_z_m.is_some_and(|g| {
+            let speed = (x[ix::VN].powi(2) + x[ix::VE].powi(2) + x[ix::VD].powi(2)).sqrt();
+            x[ix::PD] >= g - LANDED_HEIGHT_M && speed < LANDED_SPEED_MPS
+        })
     }
 
     /// The true vehicle state (configuration frame).
@@ -115,8 +153,17 @@ impl SimAutopilot {
         match msg {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) => self.on_setpoint(m),
             MavMessage::COMMAND_LONG(c) if c.target_system == SYSTEM_ID || c.target_system == 0 => {
+                match c.command {
+                    MavCmd::MAV_CMD_DO_SET_MODE => self.mode_requests += 1,
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.arm_requests += 1,
+                    _ => {}
+                }
                 let r = self.on_command(c);
                 self.outbox.push(codec::command_ack(c.command, r));
+            }
+            MavMessage::STATUSTEXT(t) => {
+                let text = t.text.to_str().unwrap_or("?").to_string();
+                self.texts.push((self.t_s, text));
             }
             _ => {}
         }
@@ -234,6 +281,7 @@ impl SimAutopilot {
             }
             self.plant
                 .step(self.u_cmd_n, self.alpha_cmd_rad, [0.0; 2], self.plant_dt_s);
+            self.ground_contact();
         } else {
             self.u_cmd_n = [self.hover_n; 4];
             self.next_follower_s = t;
@@ -242,10 +290,29 @@ impl SimAutopilot {
         self.t_s = t + self.plant_dt_s;
     }
 
+    /// The ground stops the vehicle: no sinking into it, and no sliding or tipping on it.
+    fn ground_contact(&mut self) {
+        let Some(g) = self.ground_z_m else { return };
+        let x = &mut self.plant.x;
+        if x[ix::PD] < g {
+            return;
+        }
+        x[ix::PD] = g;
+        for i in [ix::VN, ix::VE, ix::ROLL, ix::PITCH, ix::P, ix::Q, ix::R] {
+            x[i] = 0.0;
+        }
+        x[ix::VD] = x[ix::VD].min(0.0);
+    }
+
     fn publish(&mut self, t: f64) {
         let ms = (t * 1000.0) as u64 as u32;
         let x = self.plant.x;
-        let periods = [1.0, 1.0 / LOCAL_POSITION_RATE_HZ, 1.0 / ATTITUDE_RATE_HZ];
+        let periods = [
+            1.0,
+            1.0 / LOCAL_POSITION_RATE_HZ,
+            1.0 / ATTITUDE_RATE_HZ,
+            1.0 / EXTENDED_SYS_STATE_RATE_HZ,
+        ];
         for (k, period) in periods.iter().enumerate() {
             if t + 1e-9 < self.next_s[k] {
                 continue;
@@ -258,6 +325,7 @@ impl SimAutopilot {
                     [x[ix::PN], x[ix::PE], x[ix::PD]],
                     [x[ix::VN], x[ix::VE], x[ix::VD]],
                 ),
+                3 => self.extended_sys_state(),
                 _ => {
                     let (e, w) = to_autopilot(
                         [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
@@ -268,5 +336,19 @@ impl SimAutopilot {
                 }
             });
         }
+    }
+}
+
+impl SimAutopilot {
+    /// EXTENDED_SYS_STATE: landed or in the air (a vehicle on a stand is in the air).
+    fn extended_sys_state(&self) -> MavMessage {
+        MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+            vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+            landed_state: if self.landed() {
+                MavLandedState::MAV_LANDED_STATE_ON_GROUND
+            } else {
+                MavLandedState::MAV_LANDED_STATE_IN_AIR
+            },
+        })
     }
 }

@@ -91,6 +91,11 @@ impl FrameStream {
         self.queue.len()
     }
 
+    /// Samples of the current revolution not yet framed.
+    pub fn remaining(&self) -> usize {
+        self.current.len().saturating_sub(self.index) + self.lookahead.len()
+    }
+
     /// Restarts framing (a new scan command): the next frame begins a revolution.
     pub fn restart(&mut self) {
         self.lookahead.clear();

@@ -30,11 +30,20 @@ pub enum PtyError {
     Panicked,
 }
 
+/// Where the emulator's revolutions come from when none is queued: called as the current
+/// one nears its end, so each revolution is as fresh as the device would measure it (the
+/// simulator ray-casts it from the vehicle's pose at that moment).
+pub type RevolutionSource = Box<dyn FnMut() -> Scan + Send>;
+
+/// Samples before the end of a revolution at which the source is asked for the next one.
+const SOURCE_LEAD_SAMPLES: usize = 48;
+
 /// A running emulator behind a pty; stop it with [`PtyEmulator::stop`] (dropping it also
 /// stops and joins the thread).
 pub struct PtyEmulator {
     path: String,
     stop: Arc<AtomicBool>,
+    silent: Arc<AtomicBool>,
     scans: Sender<Scan>,
     thread: Option<JoinHandle<Result<Vec<Request>, PtyError>>>,
     // Held open so the master side never reads EIO between host connections.
@@ -51,6 +60,23 @@ impl PtyEmulator {
         revolutions: &[Scan],
         time_scale: f64,
     ) -> Result<Self, PtyError> {
+        Self::start(cfg, revolutions, time_scale, None)
+    }
+
+    /// Starts the device thread streaming in real time the revolutions `source` makes.
+    ///
+    /// # Errors
+    /// [`PtyError`] when no pty can be opened.
+    pub fn spawn_source(cfg: EmulatorConfig, source: RevolutionSource) -> Result<Self, PtyError> {
+        Self::start(cfg, &[], 1.0, Some(source))
+    }
+
+    fn start(
+        cfg: EmulatorConfig,
+        revolutions: &[Scan],
+        time_scale: f64,
+        source: Option<RevolutionSource>,
+    ) -> Result<Self, PtyError> {
         let (master, slave) = TTYPort::pair()?;
         let path = slave.name().ok_or(PtyError::NoPath)?;
         let mut emu = Emulator::new(cfg);
@@ -58,18 +84,31 @@ impl PtyEmulator {
             emu.push_revolution(r);
         }
         let stop = Arc::new(AtomicBool::new(false));
+        let silent = Arc::new(AtomicBool::new(false));
         let (scans, rx) = mpsc::channel();
-        let flag = stop.clone();
+        let device = Device {
+            stop: stop.clone(),
+            silent: silent.clone(),
+            scans: rx,
+            time_scale: time_scale.max(1e-3),
+            source,
+        };
         let thread = std::thread::Builder::new()
             .name("rplidar-emulator".into())
-            .spawn(move || run(emu, master, &flag, &rx, time_scale.max(1e-3)))?;
+            .spawn(move || device.run(emu, master))?;
         Ok(Self {
             path,
             stop,
+            silent,
             scans,
             thread: Some(thread),
             _slave: slave,
         })
+    }
+
+    /// A stalled device: while set, it neither answers nor streams (bytes sent to it are lost).
+    pub fn set_silent(&self, silent: bool) {
+        self.silent.store(silent, Ordering::Relaxed);
     }
 
     /// The device path to open (`/dev/pts/N`).
@@ -115,39 +154,52 @@ fn frames_due(emu: &Emulator, kind: StreamKind, elapsed_s: f64, carry: &mut f64)
     whole as usize
 }
 
-fn run(
-    mut emu: Emulator,
-    mut port: TTYPort,
-    stop: &AtomicBool,
-    scans: &Receiver<Scan>,
+/// The device thread's inputs.
+struct Device {
+    stop: Arc<AtomicBool>,
+    silent: Arc<AtomicBool>,
+    scans: Receiver<Scan>,
     time_scale: f64,
-) -> Result<Vec<Request>, PtyError> {
-    port.set_timeout(Duration::from_millis(2))?;
-    let mut buf = [0u8; 512];
-    let mut last = Instant::now();
-    let mut carry = 0.0;
-    while !stop.load(Ordering::Relaxed) {
-        while let Ok(s) = scans.try_recv() {
-            emu.push_revolution(&s);
+    source: Option<RevolutionSource>,
+}
+
+impl Device {
+    fn run(mut self, mut emu: Emulator, mut port: TTYPort) -> Result<Vec<Request>, PtyError> {
+        port.set_timeout(Duration::from_millis(2))?;
+        let mut buf = [0u8; 512];
+        let mut last = Instant::now();
+        let mut carry = 0.0;
+        while !self.stop.load(Ordering::Relaxed) {
+            while let Ok(s) = self.scans.try_recv() {
+                emu.push_revolution(&s);
+            }
+            let silent = self.silent.load(Ordering::Relaxed);
+            match port.read(&mut buf) {
+                Ok(n) if !silent => emu.receive(&buf[..n]),
+                Ok(_) => {}
+                Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {}
+                // EIO: no host has the other end open right now.
+                Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            }
+            let now = Instant::now();
+            let elapsed_s = now.duration_since(last).as_secs_f64() * self.time_scale;
+            last = now;
+            if let Some(src) = self.source.as_mut() {
+                let due = emu.queued() == 0 && emu.remaining() <= SOURCE_LEAD_SAMPLES;
+                if due && emu.streaming().is_some() {
+                    emu.push_revolution(&src());
+                }
+            }
+            match emu.streaming() {
+                Some(kind) if !silent => emu.stream(frames_due(&emu, kind, elapsed_s, &mut carry)),
+                _ => carry = 0.0,
+            }
+            let out = emu.take_output();
+            if !out.is_empty() && !silent {
+                // Nobody reading: the bytes are lost, as on a real line.
+                let _ = port.write_all(&out);
+            }
         }
-        match port.read(&mut buf) {
-            Ok(n) => emu.receive(&buf[..n]),
-            Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {}
-            // EIO: no host has the other end open right now.
-            Err(_) => std::thread::sleep(Duration::from_millis(5)),
-        }
-        let now = Instant::now();
-        let elapsed_s = now.duration_since(last).as_secs_f64() * time_scale;
-        last = now;
-        match emu.streaming() {
-            Some(kind) => emu.stream(frames_due(&emu, kind, elapsed_s, &mut carry)),
-            None => carry = 0.0,
-        }
-        let out = emu.take_output();
-        if !out.is_empty() {
-            // Nobody reading: the bytes are lost, as on a real line.
-            let _ = port.write_all(&out);
-        }
+        Ok(std::mem::take(&mut emu.log))
     }
-    Ok(std::mem::take(&mut emu.log))
 }
