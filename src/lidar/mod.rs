@@ -1,5 +1,5 @@
 //! LiDAR input: the RPLIDAR protocol, its device emulator, the serial transport and the
-//! LiDAR sources every scan reader goes through (DESIGN.md §1–2).
+//! LiDAR sources every scan reader goes through.
 
 pub mod emulator;
 pub mod ld19;

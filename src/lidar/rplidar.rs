@@ -1,4 +1,4 @@
-//! The Slamtec RPLIDAR serial protocol, both ways, without I/O (DESIGN.md §2, STYLE.md §1).
+//! The Slamtec RPLIDAR serial protocol, both ways, without I/O .
 //!
 //! Facts from Slamtec's protocol document (LR001) and its SDK's public headers:
 //!

@@ -256,7 +256,7 @@ pub fn decode_capture(bytes: &[u8], cfg: &LidarConfig) -> Vec<Scan> {
     scans
 }
 
-/// Sensor frame → body frame (DESIGN.md §3): flip (upside-down mount) mirrors the bearing,
+/// Sensor frame → body frame (body FRD; bearings clockwise seen from above): flip (upside-down mount) mirrors the bearing,
 /// then the mount yaw is added, clockwise, degrees in config.
 pub fn to_body_frame(scan: &mut Scan, cfg: &LidarConfig) {
     let yaw = cfg.mount_yaw_deg.to_radians();

@@ -1,5 +1,5 @@
 //! MAVLink glue (pure): our messages built field by field, framed as MAVLink 2, and datagrams
-//! read back into messages (DESIGN.md §9). No socket here; the transport is [`super::udp`].
+//! read back into messages. No socket here; the transport is [`super::udp`].
 //!
 //! Every message is built with all its fields written out: rust-mavlink's `Default` values
 //! mean "armed", "ignore x" or a global frame, so a forgotten field would be a silent hazard.
@@ -104,7 +104,7 @@ pub fn companion_heartbeat() -> MavMessage {
 }
 
 /// SET_POSITION_TARGET_LOCAL_NED for a setpoint (configuration frame, NED): position,
-/// velocity, acceleration and the autopilot's yaw ψ + factor·α (DESIGN.md §3).
+/// velocity, acceleration and the autopilot's yaw ψ + factor·α.
 pub fn position_target(
     sp: &Setpoint,
     yaw_offset_factor: f64,
@@ -165,7 +165,7 @@ pub fn arm_params(arm: bool) -> [f32; 7] {
 
 /// MAV_CMD_DO_SET_ACTUATOR parameters for joint angle α (rad): param1 = α/(π/4) − 1
 /// (*impl*: α 0 → −1, π/4 → 0, π/2 → +1), clamped to [−1, 1]; params 2–6 are sent as 0, not
-/// NaN (DESIGN.md §9: all six sent), so only Peripheral actuator 1 may be mapped to the
+/// NaN (all six are sent), so only Peripheral actuator 1 may be mapped to the
 /// joint servo; param7 (actuator set index) 0.
 pub fn joint_actuator_params(alpha_rad: f64) -> [f32; 7] {
     let v = if alpha_rad.is_finite() {

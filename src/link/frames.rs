@@ -1,6 +1,6 @@
 //! The configuration frame (the MPC's body frame, bisecting the two arms) and the autopilot's
-//! body frame, rotated from it by δ = factor·α about body z (DESIGN.md §3, *impl*). World
-//! frames agree: both are local NED, so positions and velocities pass unchanged.
+//! body frame, rotated from it by δ = factor·α about body z (the authors' implementation).
+//! World frames agree: both are local NED, so positions and velocities pass unchanged.
 
 use crate::perception::frames::rotation_ned_from_body;
 

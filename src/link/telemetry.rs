@@ -1,6 +1,7 @@
 //! The vehicle state estimate from the autopilot's telemetry (pure): LOCAL_POSITION_NED gives
 //! position and velocity (NED), ATTITUDE the attitude and body rates in the autopilot's frame,
-//! turned into the configuration frame with δ = factor·α (DESIGN.md §3).
+//! turned into the configuration frame with δ = factor·α (the autopilot's attitude frame is
+//! the configuration frame turned by δ about body z).
 //!
 //! PX4 does not report the joint, so α is the last commanded joint angle passed through the
 //! servo's rate limit (`vehicle.servo_rate_max_radps`, stopped at `vehicle.joint_max_rad`),

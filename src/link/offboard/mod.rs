@@ -21,21 +21,21 @@
 
 mod phase;
 mod retry;
+mod transitions;
 
 pub use phase::{HoldReason, LinkEvent, Phase};
 
 use super::codec::{self, MavHeader, MavMessage, PX4_MAIN_MODE_OFFBOARD};
 use super::frames::Target;
-use super::setpoint;
 use super::telemetry::{JointModel, Telemetry};
 use super::Setpoint;
 use crate::config::Config;
-use crate::model::{ix, State};
+use crate::model::State;
 use crate::mpc::Plan;
 use mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavLandedState, MavModeFlag, MavResult, MavSeverity, MavType,
 };
-use phase::{in_session, session_phase, Situation};
+use phase::in_session;
 use retry::{Every, Retry, Turn};
 
 /// Timing and limits, from `[link]`, `[safety]` and the vehicle's frame factor.
@@ -318,218 +318,6 @@ impl Offboard {
         if ours && result == MavResult::MAV_RESULT_ACCEPTED {
             self.command.accepted(t_s, self.timing.retry_s);
         }
-    }
-
-    fn situation(&mut self, t_s: f64) -> Situation {
-        let hb_age = self.heartbeat_age_s(t_s);
-        let heartbeat = hb_age.is_some_and(|a| a <= self.timing.heartbeat_timeout_s);
-        if heartbeat == self.heartbeat_lost && hb_age.is_some() {
-            self.heartbeat_lost = !heartbeat;
-            self.events.push(if heartbeat {
-                LinkEvent::AutopilotBack
-            } else {
-                LinkEvent::AutopilotLost
-            });
-        }
-        let mode = self.autopilot_mode().unwrap_or_default();
-        Situation {
-            heartbeat,
-            telemetry: self.telemetry_fresh(t_s),
-            scan: self
-                .scan_age_s(t_s)
-                .is_some_and(|a| a <= self.timing.scan_timeout_s),
-            offboard: heartbeat && mode.main_mode == PX4_MAIN_MODE_OFFBOARD,
-            armed: heartbeat && mode.armed,
-            in_air: self.landed == Some(false),
-            main_mode: mode.main_mode,
-        }
-    }
-
-    /// The next phase from the current one and the situation.
-    fn next_phase(&self, s: &Situation, t_s: f64) -> Phase {
-        if in_session(self.phase) {
-            if s.heartbeat && !(s.offboard && s.armed) {
-                return Phase::Following; // taken over
-            }
-            return session_phase(s, self.fault);
-        }
-        if self.phase == Phase::WaitingForAutopilot || !s.heartbeat || !s.telemetry {
-            let ready = self.target.is_some() && s.heartbeat && s.telemetry;
-            return if ready {
-                Phase::Following
-            } else {
-                Phase::WaitingForAutopilot
-            };
-        }
-        if s.offboard && s.armed {
-            return session_phase(s, self.fault);
-        }
-        match self.phase {
-            Phase::Arming if !s.offboard => Phase::Following,
-            // The pilot chose another mode while OFFBOARD was being asked for.
-            Phase::RequestingOffboard if s.main_mode != self.mode_at_request => Phase::Following,
-            Phase::RequestingOffboard if s.offboard && self.autonomy.arm => Phase::Arming,
-            Phase::RequestingOffboard if s.offboard => Phase::Following,
-            Phase::Following if s.offboard && self.autonomy.arm => Phase::Arming,
-            Phase::Following if self.may_request_offboard(s, t_s) => Phase::RequestingOffboard,
-            p => p,
-        }
-    }
-
-    /// OFFBOARD is asked for only with `link.request_offboard`, after the warm-up, and — unless
-    /// the daemon may arm — only for a vehicle the pilot armed and flies.
-    fn may_request_offboard(&self, s: &Situation, t_s: f64) -> bool {
-        self.autonomy.request_offboard
-            && !s.offboard
-            && t_s - self.stream_since_s >= self.timing.warmup_s
-            && (self.autonomy.arm || (s.armed && s.in_air))
-    }
-
-    /// Phase changes and their effects.
-    fn update_phase(&mut self, t_s: f64) {
-        let s = self.situation(t_s);
-        let next = self.next_phase(&s, t_s);
-        if next == self.phase {
-            return;
-        }
-        let prev = self.phase;
-        self.phase = next;
-        use Phase::{Arming, Following, RequestingOffboard, WaitingForAutopilot};
-        match (prev, next) {
-            (WaitingForAutopilot, Following) => {
-                self.stream_since_s = t_s;
-                self.events.push(LinkEvent::Following);
-            }
-            (_, WaitingForAutopilot) => {
-                self.command.stop();
-                self.events.push(LinkEvent::TelemetryLost);
-            }
-            (p, Following) if in_session(p) || p == Arming || p == RequestingOffboard => {
-                if p == RequestingOffboard && s.offboard {
-                    self.command.stop();
-                    self.events.push(LinkEvent::OffboardConfirmed);
-                } else {
-                    self.taken_over(&s);
-                }
-            }
-            (_, RequestingOffboard) => {
-                self.mode_at_request = s.main_mode;
-                self.command.start(MavCmd::MAV_CMD_DO_SET_MODE, t_s);
-            }
-            (p, q) if !in_session(p) && in_session(q) => {
-                if p == RequestingOffboard {
-                    self.events.push(LinkEvent::OffboardConfirmed);
-                }
-                self.engage(t_s, q);
-            }
-            (p, Arming) => {
-                if p == RequestingOffboard {
-                    self.events.push(LinkEvent::OffboardConfirmed);
-                }
-                self.command
-                    .start(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, t_s);
-            }
-            (p, Phase::Hold(r)) => self.enter_hold(t_s, r, p == Phase::Active),
-            (_, Phase::Active) => {
-                self.session_s = t_s;
-                self.plan = None;
-                self.events.push(LinkEvent::Resumed);
-            }
-            _ => {}
-        }
-    }
-
-    fn taken_over(&mut self, s: &Situation) {
-        self.command.stop();
-        self.autonomy = Autonomy {
-            request_offboard: false,
-            arm: false,
-        };
-        self.plan = None;
-        self.session_s = f64::INFINITY;
-        self.events.push(LinkEvent::TakenOver {
-            main_mode: s.main_mode,
-            armed: s.armed,
-        });
-        self.say(
-            MavSeverity::MAV_SEVERITY_INFO,
-            "morphoplan: pilot has control",
-        );
-    }
-
-    /// A session begins at `t_s` (by the pilot or by the daemon's requests): hold where the
-    /// vehicle is until a plan from the state measured now arrives.
-    fn engage(&mut self, t_s: f64, into: Phase) {
-        self.command.stop();
-        self.session_s = t_s;
-        self.plan = None;
-        self.hold = self.follow_setpoint(t_s);
-        self.events.push(LinkEvent::Engaged);
-        self.say(
-            MavSeverity::MAV_SEVERITY_INFO,
-            "morphoplan: OFFBOARD, planning",
-        );
-        if let Phase::Hold(r) = into {
-            self.events.push(LinkEvent::Holding(r));
-        }
-    }
-
-    /// Brakes to a hold when it was flying (`from_active`): the stopping point at
-    /// `safety.brake_decel_mps2` ahead of the vehicle, at rest, its current heading, the joint
-    /// as last commanded; without fresh telemetry, the last setpoint sent, at rest. A hold
-    /// whose reason changes keeps its setpoint.
-    fn enter_hold(&mut self, t_s: f64, reason: HoldReason, from_active: bool) {
-        if from_active {
-            self.hold = match self.vehicle_state(t_s) {
-                Some(x) => self.brake_setpoint(&x),
-                None => self.last_sent.map_or(self.hold, |s| Setpoint {
-                    v_ned_mps: [0.0; 3],
-                    a_ned_mps2: [0.0; 3],
-                    ..s
-                }),
-            };
-        }
-        self.plan = None;
-        self.events.push(LinkEvent::Holding(reason));
-        let text = format!("morphoplan: HOLD, {}", reason.describe());
-        self.say(MavSeverity::MAV_SEVERITY_WARNING, &text);
-    }
-
-    fn brake_setpoint(&self, x: &State) -> Setpoint {
-        let v = [x[ix::VN], x[ix::VE], x[ix::VD]];
-        let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
-        let k = speed / (2.0 * self.timing.brake_decel_mps2);
-        let mut sp = Setpoint::at_rest(x);
-        for i in 0..3 {
-            sp.p_ned_m[i] += v[i] * k;
-        }
-        sp.joint_rad = self.telemetry.joint_command_rad();
-        sp
-    }
-
-    /// The vehicle's position and heading at rest, the joint as commanded.
-    fn follow_setpoint(&mut self, t_s: f64) -> Setpoint {
-        let joint = self.telemetry.joint_command_rad();
-        match self.telemetry.state(t_s) {
-            Some(x) => Setpoint {
-                joint_rad: joint,
-                ..Setpoint::at_rest(&x)
-            },
-            None => self.hold,
-        }
-    }
-
-    /// The plan's setpoint at t + lead, when one from this session exists and is finite.
-    fn plan_setpoint(&self, t_s: f64) -> Option<Setpoint> {
-        let sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
-        let finite = sp
-            .p_ned_m
-            .iter()
-            .chain(&sp.v_ned_mps)
-            .chain(&sp.a_ned_mps2)
-            .chain([&sp.yaw_rad, &sp.joint_rad])
-            .all(|v| v.is_finite());
-        finite.then_some(sp)
     }
 
     fn say(&mut self, severity: MavSeverity, text: &str) {
