@@ -2,8 +2,10 @@
 //! (tests/peers/mavlink_decoder.py, strict CRC checks) decodes what the offboard state machine
 //! emits through a whole OFFBOARD/arm sequence, and the fields are checked against
 //! the MAVLink common dialect and our conventions. Skipped with a note when python3 with
-//! pymavlink is missing (`pip install -r hil/requirements.txt`); with `CI` set it fails
-//! instead.
+//! pymavlink is missing (`pip install -r hil/requirements.txt`); fails instead when `CI` is set.
+
+#[path = "common/peer.rs"]
+mod peer;
 
 #[path = "support/script.rs"]
 mod script;
@@ -55,9 +57,7 @@ fn pymavlink_decodes_every_message_we_send() {
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        let why = "python3 with pymavlink is not available (pip install -r hil/requirements.txt)";
-        assert!(std::env::var_os("CI").is_none(), "CI: {why}");
-        eprintln!("note: skipping: {why}");
+        peer::missing("python3 with pymavlink");
         return;
     }
     let (bytes, n) = link_bytes();

@@ -138,6 +138,25 @@ pub struct MpcConfig {
     pub tilt_max_deg: f64,
     /// Clarabel's iteration cap per QP. Default 50; [5, 1000].
     pub qp_max_iterations: u32,
+    /// Clarabel's gap and feasibility tolerance for the SQP's subproblems. Default 1e-6;
+    /// [1e-10, 1e-3].
+    pub qp_tolerance: f64,
+    /// Footprint clearance constraints: every prop disc keeps prop radius +
+    /// `safety.clearance_margin_m` from the seen segments. Default true; false gives the
+    /// paper's soft-cost planner (the obstacle cost alone).
+    pub clearance_constraints: bool,
+    /// Clearance rows per prop disc and stage: its nearest segments. Default 2; [1, 8].
+    pub clearance_segments_per_disc: usize,
+    /// Segments farther than this from a disc centre get no row, m. Default 1.0; > 0.
+    pub clearance_look_radius_m: f64,
+    /// ℓ1 penalty per metre of clearance slack (cost units). Default 1000; > 0.
+    pub clearance_penalty: f64,
+    /// Depth of the solid the clearance rows assume behind each seen face, m. Default 0.2;
+    /// (0, 5].
+    pub clearance_face_depth_m: f64,
+    /// When the vehicle rests with its plan far behind the reference, also solve from the
+    /// plan shifted sideways (one offset per cycle) and fly the better. Default true.
+    pub stall_escape: bool,
 }
 
 impl Default for MpcConfig {
@@ -155,6 +174,13 @@ impl Default for MpcConfig {
             levenberg_marquardt: 1e-4,
             tilt_max_deg: 30.0,
             qp_max_iterations: 50,
+            qp_tolerance: 1e-6,
+            clearance_constraints: true,
+            clearance_segments_per_disc: 2,
+            clearance_look_radius_m: 1.0,
+            clearance_penalty: 1000.0,
+            clearance_face_depth_m: 0.2,
+            stall_escape: true,
         }
     }
 }
@@ -193,6 +219,21 @@ impl MpcConfig {
             "must be in (0, 89]",
         );
         c.within_int("qp_max_iterations", self.qp_max_iterations as u64, 5, 1000);
+        c.within("qp_tolerance", self.qp_tolerance, 1e-10, 1e-3);
+        c.within_int(
+            "clearance_segments_per_disc",
+            self.clearance_segments_per_disc as u64,
+            1,
+            8,
+        );
+        c.positive("clearance_look_radius_m", self.clearance_look_radius_m);
+        c.positive("clearance_penalty", self.clearance_penalty);
+        c.rule(
+            self.clearance_face_depth_m > 0.0 && self.clearance_face_depth_m <= 5.0,
+            "clearance_face_depth_m",
+            self.clearance_face_depth_m,
+            "must be in (0, 5]",
+        );
     }
 }
 
@@ -229,6 +270,11 @@ pub struct CostConfig {
     /// longitudinal error, so the nearest obstacle's cost cannot hold the vehicle beside the
     /// goal (DESIGN.md §7). Default true.
     pub goal_full_position_weight: bool,
+    /// With `goal_full_position_weight`, the weight of both horizontal position errors at
+    /// those nodes (m⁻²). The obstacle cost still pulls with ~0.2 /m at 1.1 m from a pillar,
+    /// which against w_v = 0.53 held the vehicle 0.36 m from the goal, outside its tolerance
+    /// (measured on random forests). Default 2.0; ≥ weight_longitudinal.
+    pub weight_goal_position: f64,
 }
 
 impl Default for CostConfig {
@@ -245,6 +291,7 @@ impl Default for CostConfig {
             d0_m: 0.6,
             crf: true,
             goal_full_position_weight: true,
+            weight_goal_position: 2.0,
         }
     }
 }
@@ -257,6 +304,12 @@ impl CostConfig {
         c.non_negative("weight_altitude", self.weight_altitude);
         c.non_negative("weight_yaw", self.weight_yaw);
         c.non_negative("weight_joint", self.weight_joint);
+        c.rule(
+            self.weight_goal_position >= self.weight_longitudinal,
+            "weight_goal_position",
+            self.weight_goal_position,
+            "must be >= cost.weight_longitudinal",
+        );
         c.positive("weight_thrust", self.weight_thrust);
         c.positive("weight_joint_torque", self.weight_joint_torque);
         c.non_negative("obstacle_weight", self.obstacle_weight);
@@ -304,6 +357,12 @@ pub struct PerceptionConfig {
     pub merge_distance_m: f64,
     /// Keep at most this many segments, nearest first. Default 64; [1, 1024].
     pub max_segments: usize,
+    /// Close-range smoothing: each range becomes the median of the returns within an arc of
+    /// this length on the surface, m (0: off). Default 0.04; [0, 0.5].
+    pub smooth_arc_m: f64,
+    /// … counting only returns whose range is within this of its own (same surface), m.
+    /// Default 0.1; > 0.
+    pub smooth_jump_m: f64,
 }
 
 impl Default for PerceptionConfig {
@@ -320,6 +379,8 @@ impl Default for PerceptionConfig {
             merge_angle_rad: 0.1,
             merge_distance_m: 0.2,
             max_segments: 64,
+            smooth_arc_m: 0.04,
+            smooth_jump_m: 0.1,
         }
     }
 }
@@ -347,6 +408,8 @@ impl PerceptionConfig {
         c.positive("break_range_jump_factor", self.break_range_jump_factor);
         c.within("merge_angle_rad", self.merge_angle_rad, 0.0, FRAC_PI_2);
         c.non_negative("merge_distance_m", self.merge_distance_m);
+        c.within("smooth_arc_m", self.smooth_arc_m, 0.0, 0.5);
+        c.positive("smooth_jump_m", self.smooth_jump_m);
         c.within_int("max_segments", self.max_segments as u64, 1, 1024);
     }
 }
@@ -746,6 +809,9 @@ pub struct SafetyConfig {
     pub fallback_after_failures: usize,
     /// Deceleration of the braking plan, m/s². Default 1.0; > 0.
     pub brake_decel_mps2: f64,
+    /// Distance each prop disc of a plan keeps from the seen obstacle segments beyond the
+    /// prop radius (`mpc.clearance_constraints`), m. Default 0.03; [0, 0.5].
+    pub clearance_margin_m: f64,
 
     /// The daemon's newest complete LiDAR revolution older than this: flying on it would be
     /// flying blind, so the old plan stops at once and the vehicle brakes to a hold, s.
@@ -758,6 +824,7 @@ impl Default for SafetyConfig {
         Self {
             fallback_after_failures: 3,
             brake_decel_mps2: 1.0,
+            clearance_margin_m: 0.03,
             scan_timeout_s: 0.3,
         }
     }
@@ -773,6 +840,7 @@ impl SafetyConfig {
             100,
         );
         c.positive("brake_decel_mps2", self.brake_decel_mps2);
+        c.within("clearance_margin_m", self.clearance_margin_m, 0.0, 0.5);
         c.within("scan_timeout_s", self.scan_timeout_s, 0.05, 5.0);
     }
 }

@@ -188,7 +188,7 @@ pub fn serve(
                 ap.handle(&h, &m);
             }
         }
-        if flight.advance(world, &mut ap, t) {
+        if flight.advance(&mut ap, t) {
             break "the goal";
         }
         if let Ok(mut p) = pose.lock() {
@@ -208,9 +208,8 @@ pub fn serve(
 }
 
 /// The flight's account on the autopilot's side.
-struct Flight {
-    prm: VehicleParams,
-    stats: runner::Stats,
+struct Flight<'w> {
+    stats: runner::Stats<'w>,
     wps: Vec<[f64; 3]>,
     dev: Vec<f64>,
     next_dev_s: f64,
@@ -218,11 +217,10 @@ struct Flight {
     fig: Served,
 }
 
-impl Flight {
-    fn new(world: &World, cfg: &Config) -> Self {
+impl<'w> Flight<'w> {
+    fn new(world: &'w World, cfg: &Config) -> Self {
         Self {
-            prm: VehicleParams::from(&cfg.vehicle),
-            stats: runner::Stats::new(),
+            stats: runner::Stats::new(world, &VehicleParams::from(&cfg.vehicle)),
             wps: world.reference.waypoints_m.clone(),
             dev: Vec::new(),
             next_dev_s: 0.0,
@@ -232,7 +230,7 @@ impl Flight {
     }
 
     /// Advances the plant to `t_s`; true at the goal.
-    fn advance(&mut self, world: &World, ap: &mut SimAutopilot, t_s: f64) -> bool {
+    fn advance(&mut self, ap: &mut SimAutopilot, t_s: f64) -> bool {
         while ap.time_s() < t_s {
             let (x, now) = (*ap.state(), ap.time_s());
             if self.fig.airborne_at_s.is_none() && ap.armed() && !ap.landed() {
@@ -246,7 +244,7 @@ impl Flight {
             }
             if self.fig.airborne_at_s.is_some() {
                 // Clearance, fold and goal count in the air (the ground is not a collision).
-                if self.stats.plant_step(world, &self.prm, &x, now) {
+                if self.stats.plant_step(&x, now) {
                     return true;
                 }
                 if now >= self.next_dev_s {
@@ -261,7 +259,7 @@ impl Flight {
     }
 }
 
-impl Flight {
+impl Flight<'_> {
     /// The metrics (as `sim`'s, deviation sampled at 10 Hz in the air) and the link figures.
     fn finish(
         mut self,
