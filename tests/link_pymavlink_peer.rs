@@ -39,11 +39,14 @@ fn link_bytes() -> (Vec<u8>, usize) {
     s.run(&mut link, 2.0);
     s.scans = false;
     s.run(&mut link, 1.0);
+    // The exit: in OFFBOARD, a STATUSTEXT and DO_SET_MODE AUTO.LOITER.
+    let release = link.release(s.t);
+    assert_eq!(release.len(), 2);
     let mut bytes = Vec::new();
-    for (_, m) in &s.sent {
+    for m in s.sent.iter().map(|(_, m)| m).chain(&release) {
         bytes.extend(framer.frame(m));
     }
-    (bytes, s.sent.len())
+    (bytes, s.sent.len() + release.len())
 }
 
 fn f(v: &Value, k: &str) -> f64 {
@@ -127,9 +130,10 @@ fn pymavlink_decodes_every_message_we_send() {
                 assert_eq!(f(m, "param7"), 0.0);
                 let p: Vec<f64> = (1..=6).map(|i| f(m, &format!("param{i}"))).collect();
                 match f(m, "command") as u32 {
-                    187 => assert_eq!(p[1..], [0.0; 5]),        // DO_SET_ACTUATOR
-                    176 => assert_eq!(p[..3], [1.0, 6.0, 0.0]), // DO_SET_MODE custom, OFFBOARD
-                    400 => assert_eq!(p[..2], [1.0, 0.0]),      // ARM, not forced
+                    187 => assert_eq!(p[1..], [0.0; 5]), // DO_SET_ACTUATOR
+                    // DO_SET_MODE custom: OFFBOARD, or AUTO.LOITER on exit.
+                    176 => assert!(p[..3] == [1.0, 6.0, 0.0] || p[..3] == [1.0, 4.0, 3.0]),
+                    400 => assert_eq!(p[..2], [1.0, 0.0]), // ARM, not forced
                     c => panic!("unexpected command {c}"),
                 }
             }
