@@ -256,7 +256,8 @@ impl Offboard {
             self.find_target(h, hb);
         }
         if !self.is_from_target(h) {
-            self.foreign_messages += 1;
+            // Before an autopilot was heard nothing is "foreign" yet: it is only not read.
+            self.foreign_messages += u64::from(self.target.is_some());
             return;
         }
         match msg {
