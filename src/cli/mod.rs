@@ -7,8 +7,12 @@ pub mod replay;
 pub mod run;
 pub mod segments;
 pub mod sim;
+pub mod sim_picture;
 pub mod sim_record;
 pub mod sitl;
+pub mod sweep;
+pub mod sweep_csv;
+pub mod sweep_plan;
 
 /// Logs through `tracing` to stderr with timestamps: `RUST_LOG` when set, else `level`
 /// (`log.level`). A bad filter falls back to `info` with a note.
