@@ -153,3 +153,30 @@ fn a_hold_is_not_left_for_the_pilot_mode_by_the_link() {
     assert_eq!(link.phase(), Phase::Following);
     assert!(link.release(s.t).is_empty());
 }
+
+#[test]
+fn the_planners_braking_fallback_is_not_flown_the_link_holds_a_fixed_point() {
+    // GIVEN a flown plan WHEN the planner returns its fallback (consecutive failures) THEN
+    // the link holds one fixed stopping point — a braking plan re-anchored at the moving
+    // vehicle every cycle and sampled ahead would chase it — and resumes on a good plan.
+    let (mut link, mut s) = flying_a_plan();
+    s.velocity = [0.0, 0.0, -1.0]; // climbing at 1 m/s
+    s.run(&mut link, 0.1);
+    link.note_planner(false);
+    s.run(&mut link, 0.05);
+    assert_eq!(holding(&link), Some(HoldReason::PlannerFailed));
+    let held = s.last_setpoint();
+    assert!(
+        (f64::from(held.z) - (-1.5 - 0.5)).abs() < 1e-5,
+        "stop 1²/(2·1) m above: {held:?}"
+    );
+    for k in 0..20 {
+        s.position[2] -= 0.1; // the vehicle keeps rising for a while
+        link.note_planner(false);
+        s.run(&mut link, 0.1);
+        assert_eq!(s.last_setpoint().z, held.z, "the hold moved at step {k}");
+    }
+    link.note_planner(true);
+    s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
+        .expect("resumed");
+}

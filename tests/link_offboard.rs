@@ -96,8 +96,8 @@ fn opted_in_on_the_ground_it_asks_for_offboard_after_the_warmup_then_arms() {
     assert_eq!(link.phase(), Phase::Arming);
     assert!(s.count(is_arm) >= 1);
     s.armed = true;
-    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
-        .expect("Active");
+    take_off(&mut link, &mut s);
+    assert!(link.drain_events().contains(&LinkEvent::Airborne));
 }
 
 #[test]
@@ -246,9 +246,8 @@ fn every_message_we_send_decodes_back_with_its_fields() {
     s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
     s.run(&mut link, 1.2);
     s.armed = true;
-    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
-        .expect("Active");
-    link.offer_plan(&plan_from(s.t, [1.0, 2.0, -1.5]));
+    take_off(&mut link, &mut s);
+    link.offer_plan(&plan_from(s.t, s.position));
     s.run(&mut link, 1.0);
     s.scans = false;
     s.run(&mut link, 0.5); // a hold, with its STATUSTEXT

@@ -11,7 +11,7 @@ mod peer;
 mod script;
 
 use morphoplan::link::codec::{self, Framer};
-use morphoplan::link::{Offboard, Phase};
+use morphoplan::link::Offboard;
 use script::*;
 use serde_json::Value;
 use std::io::Write;
@@ -27,8 +27,7 @@ fn link_bytes() -> (Vec<u8>, usize) {
     s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
     s.run(&mut link, 1.2);
     s.armed = true;
-    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
-        .expect("Active");
+    take_off(&mut link, &mut s);
     let mut plan = plan_from(s.t, [1.5, -2.0, -1.2]);
     for (k, x) in plan.x.iter_mut().enumerate() {
         x[morphoplan::model::ix::ALPHA] = 1.2;

@@ -778,6 +778,9 @@ pub struct LinkConfig {
     /// DO_SET_MODE and ARM are each sent at most this many times, then the daemon reports that
     /// the autopilot refused and stops asking. Default 5; [1, 50].
     pub command_retries: u64,
+    /// Engaged (OFFBOARD, armed) on the ground, the daemon first climbs this high where the
+    /// vehicle stands, then flies plans, m. Default 1.0; [0.3, 10].
+    pub takeoff_altitude_m: f64,
 }
 
 impl Default for LinkConfig {
@@ -794,6 +797,7 @@ impl Default for LinkConfig {
             arm: false,
             heartbeat_timeout_s: 3.0,
             command_retries: 5,
+            takeoff_altitude_m: 1.0,
         }
     }
 }
@@ -810,6 +814,7 @@ impl LinkConfig {
         c.within_int("system_id", self.system_id, 1, 255);
         c.within("heartbeat_timeout_s", self.heartbeat_timeout_s, 1.5, 30.0);
         c.within_int("command_retries", self.command_retries, 1, 50);
+        c.within("takeoff_altitude_m", self.takeoff_altitude_m, 0.3, 10.0);
     }
 }
 

@@ -7,7 +7,7 @@ use crate::link::codec::{self, Framer, MavHeader, MavMessage};
 use crate::link::peer::PeerLock;
 use crate::link::{setpoint, Offboard};
 use crate::model::State;
-use crate::mpc::Clock;
+use crate::mpc::{Clock, PlanStatus};
 use crate::perception::Scan;
 use crate::pipeline::{Cycle, PlanStage};
 use std::net::SocketAddr;
@@ -100,9 +100,12 @@ impl LinkStage {
     /// the current OFFBOARD session), and the cycle's setpoint becomes the plan's at t + lead,
     /// or else the setpoint the link is sending. Returns whether the plan was taken.
     pub fn take_cycle(&mut self, c: &mut Cycle) -> bool {
+        let flyable =
+            matches!(&c.output, Ok(o) if !matches!(o.status, PlanStatus::Fallback { .. }));
+        self.offboard.note_planner(flyable);
         let taken = match &c.output {
-            Ok(o) => self.offboard.offer_plan(&o.plan),
-            Err(_) => false,
+            Ok(o) if flyable => self.offboard.offer_plan(&o.plan),
+            _ => false,
         };
         c.setpoint = match (&c.output, taken) {
             (Ok(o), true) => setpoint::sample(&o.plan, c.t_s + self.lead_s),

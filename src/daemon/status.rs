@@ -26,6 +26,8 @@ pub fn describe(e: &LinkEvent) -> String {
         ),
         LinkEvent::OffboardConfirmed => "OFFBOARD confirmed by HEARTBEAT".into(),
         LinkEvent::Engaged => "OFFBOARD and armed: flying plans from the measured state".into(),
+        LinkEvent::TakingOff => "on the ground: taking off to link.takeoff_altitude_m first".into(),
+        LinkEvent::Airborne => "at the take-off altitude: flying plans from here".into(),
         LinkEvent::Holding(r) => format!(
             "HOLD ({}): old plan stopped, braking to a hold at the current heading",
             r.describe()

@@ -201,6 +201,23 @@ pub fn plan_from(t0: f64, from: [f64; 3]) -> Plan {
     }
 }
 
+/// Armed in OFFBOARD on the ground: the link climbs straight up first; the scripted vehicle
+/// follows, and the link reaches Active.
+pub fn take_off(link: &mut Offboard, s: &mut Script) {
+    s.run_until(link, 2.0, |l| l.phase() == Phase::TakingOff)
+        .expect("never TakingOff");
+    let sp = s.last_setpoint();
+    assert!(
+        (f64::from(sp.z) - (s.position[2] - 1.0)).abs() < 1e-5,
+        "climbs 1 m: {sp:?}"
+    );
+    assert!((f64::from(sp.x), f64::from(sp.y)) == (s.position[0], s.position[1]));
+    s.position[2] -= 1.0;
+    s.landed = false;
+    s.run_until(link, 2.0, |l| l.phase() == Phase::Active)
+        .expect("never Active after the take-off");
+}
+
 /// Drives a pilot-engaged session: the pilot arms and flies in POSCTL, engages OFFBOARD.
 pub fn engaged(link: &mut Offboard, s: &mut Script) {
     s.run(link, 1.0);

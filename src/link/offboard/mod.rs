@@ -51,6 +51,7 @@ struct Timing {
     lead_s: f64,
     brake_decel_mps2: f64,
     yaw_offset_factor: f64,
+    takeoff_altitude_m: f64,
 }
 
 /// What the daemon may still do by itself (cleared for good by a takeover or a refusal).
@@ -85,6 +86,10 @@ pub struct Offboard {
     hold: Setpoint,
     last_sent: Option<Setpoint>,
     last_scan_s: Option<f64>,
+    /// Whether the last plan was not the planner's fallback.
+    planner_ok: bool,
+    /// The take-off altitude's z (NED) while taking off.
+    takeoff_z: Option<f64>,
     fault: bool,
     stream_since_s: f64,
     /// The main mode when OFFBOARD was first asked for.
@@ -116,6 +121,7 @@ impl Offboard {
                 lead_s: l.setpoint_lead_s,
                 brake_decel_mps2: cfg.safety.brake_decel_mps2,
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
+                takeoff_altitude_m: l.takeoff_altitude_m,
             },
             autonomy: Autonomy {
                 request_offboard: l.request_offboard,
@@ -136,6 +142,8 @@ impl Offboard {
             hold: Setpoint::default(),
             last_sent: None,
             last_scan_s: None,
+            planner_ok: true,
+            takeoff_z: None,
             fault: false,
             stream_since_s: 0.0,
             mode_at_request: 0,
@@ -231,6 +239,12 @@ impl Offboard {
                 false
             }
         }
+    }
+
+    /// Whether the planner's last output is flyable: false for its fallback (braking) plan or
+    /// a rejected input, which hold the vehicle until a plan that is not a fallback comes.
+    pub fn note_planner(&mut self, ok: bool) {
+        self.planner_ok = ok;
     }
 
     /// A task of the daemon failed: hold for good (the daemon is stopping).
@@ -344,7 +358,7 @@ impl Offboard {
                 self.follow_setpoint(t_s)
             }
             Phase::Active => self.plan_setpoint(t_s).unwrap_or(self.hold),
-            Phase::Hold(_) => self.hold,
+            Phase::Hold(_) | Phase::TakingOff => self.hold,
         };
         if self.setpoints.due(t_s, self.timing.setpoint_period_s) {
             let ms = (t_s * 1000.0).max(0.0) as u64 as u32;

@@ -14,6 +14,9 @@ pub enum Phase {
     RequestingOffboard,
     /// `link.arm`: in OFFBOARD and disarmed, ARM sent.
     Arming,
+    /// In OFFBOARD and armed on the ground: climbing to `link.takeoff_altitude_m` above it,
+    /// where the vehicle is, before any plan is flown.
+    TakingOff,
     /// In OFFBOARD and armed with fresh telemetry and a fresh scan: the planner's setpoints.
     Active,
     /// In OFFBOARD and armed, but something is stale: brake and hold, no plan is flown.
@@ -30,6 +33,10 @@ pub enum HoldReason {
     /// No autopilot HEARTBEAT for `link.heartbeat_timeout_s` (resumes when it is back and
     /// still shows OFFBOARD and armed).
     AutopilotLost,
+    /// The planner returns its braking plan (consecutive failures): that plan, re-anchored at
+    /// the vehicle every cycle and sampled ahead, does not stop it; the link's own fixed hold
+    /// does (resumes on the next plan that is not a fallback).
+    PlannerFailed,
     /// A task of the daemon failed; the daemon is stopping (final).
     Fault,
 }
@@ -41,6 +48,7 @@ impl HoldReason {
             HoldReason::StaleScan => "LiDAR scan stale",
             HoldReason::StaleTelemetry => "telemetry stale",
             HoldReason::AutopilotLost => "autopilot heartbeat lost",
+            HoldReason::PlannerFailed => "planner failing",
             HoldReason::Fault => "daemon fault",
         }
     }
@@ -76,6 +84,10 @@ pub enum LinkEvent {
     OffboardConfirmed,
     /// OFFBOARD and armed: plans are flown, each from the state measured after this point.
     Engaged,
+    /// Engaged on the ground: climbing to the take-off altitude first.
+    TakingOff,
+    /// At the take-off altitude: plans are flown from here.
+    Airborne,
     Holding(HoldReason),
     /// The hold's cause cleared: plans are flown again, from the state measured now.
     Resumed,
@@ -121,6 +133,8 @@ pub(super) struct Situation {
     /// EXTENDED_SYS_STATE says in the air (false when landed or unknown).
     pub in_air: bool,
     pub main_mode: u8,
+    /// The last plan was not the planner's fallback (or no plan matters now).
+    pub planner: bool,
 }
 
 /// The phase of an OFFBOARD session (in OFFBOARD and armed): the first stale input holds.
@@ -133,6 +147,8 @@ pub(super) fn session_phase(s: &Situation, fault: bool) -> Phase {
         Phase::Hold(HoldReason::StaleTelemetry)
     } else if !s.scan {
         Phase::Hold(HoldReason::StaleScan)
+    } else if !s.planner {
+        Phase::Hold(HoldReason::PlannerFailed)
     } else {
         Phase::Active
     }
@@ -140,5 +156,5 @@ pub(super) fn session_phase(s: &Situation, fault: bool) -> Phase {
 
 /// Whether `p` is part of an OFFBOARD session.
 pub(super) fn in_session(p: Phase) -> bool {
-    matches!(p, Phase::Active | Phase::Hold(_))
+    matches!(p, Phase::Active | Phase::TakingOff | Phase::Hold(_))
 }

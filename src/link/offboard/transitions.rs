@@ -7,6 +7,9 @@ use crate::link::{setpoint, Setpoint};
 use crate::model::{ix, State};
 use mavlink::dialects::common::{MavCmd, MavSeverity};
 
+/// Within this of the take-off altitude (m), the take-off is done.
+const TAKEOFF_TOLERANCE_M: f64 = 0.15;
+
 impl Offboard {
     pub(super) fn situation(&mut self, t_s: f64) -> Situation {
         let hb_age = self.heartbeat_age_s(t_s);
@@ -30,6 +33,30 @@ impl Offboard {
             armed: heartbeat && mode.armed,
             in_air: self.landed == Some(false),
             main_mode: mode.main_mode,
+            planner: self.planner_ok,
+        }
+    }
+
+    /// The session's phase: a hold for the first stale input, else taking off while the
+    /// take-off altitude is not reached (plans do not matter yet), else flying plans.
+    fn session_or_takeoff(&self, s: &Situation) -> Phase {
+        let s = Situation {
+            planner: s.planner || self.takeoff_z.is_some(),
+            ..*s
+        };
+        match (session_phase(&s, self.fault), self.takeoff_z) {
+            (Phase::Active, Some(z)) => {
+                let up = self
+                    .telemetry
+                    .position_ned_m()
+                    .is_some_and(|p| p[2] <= z + TAKEOFF_TOLERANCE_M);
+                if up {
+                    Phase::Active
+                } else {
+                    Phase::TakingOff
+                }
+            }
+            (p, _) => p,
         }
     }
 
@@ -39,7 +66,7 @@ impl Offboard {
             if s.heartbeat && !(s.offboard && s.armed) {
                 return Phase::Following; // taken over
             }
-            return session_phase(s, self.fault);
+            return self.session_or_takeoff(s);
         }
         if self.phase == Phase::WaitingForAutopilot || !s.heartbeat || !s.telemetry {
             let ready = self.target.is_some() && s.heartbeat && s.telemetry;
@@ -50,7 +77,7 @@ impl Offboard {
             };
         }
         if s.offboard && s.armed {
-            return session_phase(s, self.fault);
+            return self.session_or_takeoff(s);
         }
         match self.phase {
             Phase::Arming if !s.offboard => Phase::Following,
@@ -117,7 +144,15 @@ impl Offboard {
                 self.command
                     .start(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, t_s);
             }
-            (p, Phase::Hold(r)) => self.enter_hold(t_s, r, p == Phase::Active),
+            (p, Phase::Hold(r)) => {
+                self.enter_hold(t_s, r, matches!(p, Phase::Active | Phase::TakingOff))
+            }
+            (Phase::TakingOff, Phase::Active) => {
+                self.takeoff_z = None;
+                self.session_s = t_s;
+                self.plan = None;
+                self.events.push(LinkEvent::Airborne);
+            }
             (_, Phase::Active) => {
                 self.session_s = t_s;
                 self.plan = None;
@@ -153,6 +188,16 @@ impl Offboard {
         self.plan = None;
         self.hold = self.follow_setpoint(t_s);
         self.events.push(LinkEvent::Engaged);
+        if self.landed == Some(true) {
+            // On the ground: straight up where it stands first, then plans.
+            let z = self.hold.p_ned_m[2] - self.timing.takeoff_altitude_m;
+            self.takeoff_z = Some(z);
+            self.hold.p_ned_m[2] = z;
+            if into == Phase::Active {
+                self.phase = Phase::TakingOff;
+            }
+            self.events.push(LinkEvent::TakingOff);
+        }
         self.say(
             MavSeverity::MAV_SEVERITY_INFO,
             "morphoplan: OFFBOARD, planning",
