@@ -54,9 +54,11 @@ impl PlanStage {
         }
     }
 
-    /// Without a given reference path, hold where the vehicle is at `x` from now on (a new
-    /// OFFBOARD session: the vehicle must not fly back to where it was first seen).
+    /// A new OFFBOARD session from state `x`: the planner starts cold (no warm start from
+    /// plans made before, for another situation), and without a given reference path the
+    /// vehicle holds where it is now (it must not fly back to where it was first seen).
     pub fn rehome(&mut self, x: &State) {
+        self.planner.reset();
         if !self.given {
             self.waypoints = Some(vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
         }

@@ -20,7 +20,8 @@ pub struct Job {
     /// The newest revolution (body frame) and when it arrived, s.
     pub scan: Arc<Scan>,
     pub scan_received_s: f64,
-    /// A new OFFBOARD session began: without a reference path, hold where the vehicle is now.
+    /// A new OFFBOARD session began (or the planner is stuck in its fallback): start the
+    /// planner cold, and without a reference path hold where the vehicle is now.
     pub new_session: bool,
 }
 

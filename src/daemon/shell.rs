@@ -19,6 +19,7 @@ use super::transport::{Incoming, Transport};
 use crate::config::Config;
 use crate::link::peer::PeerLock;
 use crate::link::stream::StreamDecoder;
+use crate::link::{HoldReason, Phase};
 use crate::pipeline::PLANNER_RATE_HZ;
 use std::time::{Duration, Instant};
 use tokio::signal::unix::{signal, Signal, SignalKind};
@@ -64,6 +65,7 @@ struct Run {
     fault: Option<(Instant, String)>,
     lidar_closed: bool,
     last_job_s: f64,
+    last_reset_s: f64,
 }
 
 /// Runs the daemon until a signal, the deadline or a fault.
@@ -87,6 +89,7 @@ pub async fn run(cfg: &Config, mut parts: Parts, opts: Options) -> std::io::Resu
         fault: None,
         lidar_closed: false,
         last_job_s: f64::NEG_INFINITY,
+        last_reset_s: f64::NEG_INFINITY,
     };
     let deadline = opts
         .duration_s
@@ -208,6 +211,12 @@ impl Run {
         if self.busy || self.fault.is_some() || t - self.last_job_s < spacing_s {
             return;
         }
+        // Plans matter only while flying them (or to see a failing planner recover); the
+        // planner does not run while the pilot flies or the vehicle takes off.
+        let phase = self.link.offboard().phase();
+        if !matches!(phase, Phase::Active | Phase::Hold(_)) {
+            return;
+        }
         let Some(state) = self.link.state(t) else {
             return;
         };
@@ -218,8 +227,15 @@ impl Run {
             return;
         }
         let session = self.link.offboard().session_start_s();
-        let new_session = session.is_some() && session != self.last_session;
+        let mut new_session = session.is_some() && session != self.last_session;
         self.last_session = session;
+        // A planner stuck in its fallback starts cold again, once a second.
+        if phase == Phase::Hold(HoldReason::PlannerFailed) && t - self.last_reset_s >= 1.0 {
+            new_session = true;
+        }
+        if new_session {
+            self.last_reset_s = t;
+        }
         self.last_job_s = t;
         self.busy = parts.planner.submit(Job {
             state,

@@ -110,6 +110,11 @@ impl Telemetry {
         self.alpha_cmd_rad
     }
 
+    /// The last velocity (NED), if any.
+    pub fn velocity_ned_mps(&self) -> Option<[f64; 3]> {
+        self.position.map(|(_, _, v)| v)
+    }
+
     /// The last position (NED), if any.
     pub fn position_ned_m(&self) -> Option<[f64; 3]> {
         self.position.map(|(_, p, _)| p)

@@ -9,6 +9,8 @@ use mavlink::dialects::common::{MavCmd, MavSeverity};
 
 /// Within this of the take-off altitude (m), the take-off is done.
 const TAKEOFF_TOLERANCE_M: f64 = 0.15;
+/// ... and slower than this (m/s).
+const TAKEOFF_SPEED_MPS: f64 = 0.2;
 
 impl Offboard {
     pub(super) fn situation(&mut self, t_s: f64) -> Situation {
@@ -46,11 +48,15 @@ impl Offboard {
         };
         match (session_phase(&s, self.fault), self.takeoff_z) {
             (Phase::Active, Some(z)) => {
+                // Up, and nearly at rest: the first plan starts from a hover.
                 let up = self
                     .telemetry
                     .position_ned_m()
                     .is_some_and(|p| p[2] <= z + TAKEOFF_TOLERANCE_M);
-                if up {
+                let slow = self.telemetry.velocity_ned_mps().is_some_and(|v| {
+                    v.iter().map(|c| c * c).sum::<f64>().sqrt() < TAKEOFF_SPEED_MPS
+                });
+                if up && slow {
                     Phase::Active
                 } else {
                     Phase::TakingOff
