@@ -76,16 +76,20 @@ enum Command {
         #[arg(long, conflicts_with = "all")]
         record: Option<PathBuf>,
     },
-    /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink
-    /// (offboard: heartbeat, setpoint stream, OFFBOARD, arm, joint via DO_SET_ACTUATOR).
-    /// Ctrl-C or --duration ends it: the autopilot is asked to hold (AUTO.LOITER).
+    /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink.
+    /// By default it never changes the autopilot's mode or arms: it streams setpoints that
+    /// follow the vehicle until the pilot engages OFFBOARD (opt in with link.request_offboard
+    /// and link.arm). Ctrl-C, SIGTERM or --duration end it (a hold mode is asked for only
+    /// while the daemon holds OFFBOARD); a second Ctrl-C exits at once. Exit 0 on a clean
+    /// stop, 1 after a fault, 2 on bad input.
     Run {
         /// rplidar:/dev/ttyUSB0[:baud], ld19:/dev/ttyUSB0[:baud], rplidar-capture:FILE,
         /// replay:LOG.mcap or csv:SCAN.csv (files play at lidar.rate_hz).
         #[arg(long)]
         lidar: String,
-        /// udp-listen:ADDR:PORT (PX4 SITL's onboard link sends to 14540) or udp:HOST:PORT.
-        #[arg(long, default_value = "udp-listen:0.0.0.0:14540")]
+        /// udpin:HOST:PORT (listen: PX4 SITL's onboard link sends to 14540), udpout:HOST:PORT
+        /// (send there) or serial:/dev/ttyX:BAUD (a TELEM port, e.g. serial:/dev/ttyS1:921600).
+        #[arg(long, default_value = "udpin:0.0.0.0:14540")]
         mavlink: String,
         /// Config file (default: the built-in defaults).
         #[arg(long)]
@@ -102,8 +106,12 @@ enum Command {
         duration: Option<f64>,
     },
     /// The daemon against a simulated PX4-like autopilot over loopback UDP (MAVLink), with the
-    /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time. Summary as
-    /// `sim` plus the link's figures; exit 0/1/2 as `sim`.
+    /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time (in one process,
+    /// with link.request_offboard and link.arm on). With --mavlink and --lidar-pty it instead
+    /// serves the simulated vehicle in real time to a `morphoplan run` in another process, as
+    /// PX4 SITL does: MAVLink from the autopilot (starting landed, disarmed, POSCTL) and the
+    /// ray-cast LiDAR as an RPLIDAR on a pty; SIGTERM or Ctrl-C prints the flight summary.
+    /// Summary as `sim` plus the link's figures; exit 0/1/2 as `sim`.
     Sitl {
         /// The scenario file; omit for the bundled narrow_window.
         scenario: Option<PathBuf>,
@@ -120,8 +128,23 @@ enum Command {
         #[arg(long)]
         realtime: bool,
         /// Write a flight record (MCAP).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "mavlink")]
         record: Option<PathBuf>,
+        /// Serve the vehicle to a companion process: udpout:HOST:PORT (e.g.
+        /// udpout:127.0.0.1:14540, where `run` listens) or udpin:HOST:PORT.
+        #[arg(long, requires = "lidar_pty")]
+        mavlink: Option<String>,
+        /// With --mavlink: the path where the RPLIDAR device appears (a symlink to a pty),
+        /// for `run --lidar rplidar:PATH`.
+        #[arg(long, requires = "mavlink")]
+        lidar_pty: Option<PathBuf>,
+        /// With --mavlink: the LiDAR stalls (answers nothing, streams nothing) from A to B
+        /// seconds, `A:B`, to watch the companion's failsafe.
+        #[arg(long, requires = "mavlink")]
+        lidar_outage: Option<String>,
+        /// With --mavlink: stop after this many seconds (default: the scenario's duration).
+        #[arg(long, requires = "mavlink")]
+        duration: Option<f64>,
     },
     /// Re-run perception and the planner open-loop on a flight record (`sim --record`), or
     /// on any MCAP file with a LaserScan channel (a `ros2 bag record` file), and report solve
@@ -299,15 +322,48 @@ fn run(cli: Cli) -> Result<ExitCode> {
             if let Some(d) = duration {
                 anyhow::ensure!(d.is_finite() && d > 0.0, "--duration {d}: must be > 0 s");
             }
+            let config = load_config(config.as_ref())?;
+            cli::init_logging(&config.log.level);
             cli::run::run(&cli::run::RunArgs {
                 lidar: &lidar,
                 mavlink: &mavlink,
-                config: load_config(config.as_ref())?,
+                config,
                 record: record.as_deref(),
                 reference: reference.as_deref(),
                 duration_s: duration,
-            })?;
-            Ok(ExitCode::SUCCESS)
+            })
+        }
+        Command::Sitl {
+            scenario,
+            config,
+            seed,
+            json,
+            realtime,
+            record: _,
+            mavlink: Some(mavlink),
+            lidar_pty: Some(lidar_pty),
+            lidar_outage,
+            duration,
+        } => {
+            let config = load_config(config.as_ref())?;
+            cli::init_logging(&config.log.level);
+            let args = cli::sitl::ServeArgs {
+                scenario: scenario.as_deref(),
+                config,
+                seed,
+                json: json.as_deref(),
+                mavlink: &mavlink,
+                lidar_pty: &lidar_pty,
+                lidar_outage: lidar_outage.as_deref(),
+                duration_s: duration,
+            };
+            let ok = cli::sitl::serve(&args)?;
+            let _ = realtime; // a served run is always in real time
+            Ok(if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
         }
         Command::Sitl {
             scenario,
@@ -316,6 +372,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             realtime,
             record,
+            ..
         } => {
             let args = cli::sim::SimArgs {
                 config: load_config(config.as_ref())?,

@@ -5,8 +5,9 @@
 
 use morphoplan::config::Config;
 use morphoplan::mpc::WallClock;
+use morphoplan::pipeline::Cycle;
 use morphoplan::record::{Recorder, RecorderOptions};
-use morphoplan::sim::runner::{self, CycleEvent};
+use morphoplan::sim::runner;
 use morphoplan::sim::World;
 use std::path::Path;
 
@@ -19,7 +20,7 @@ fn record_bytes(world: &World, compress: bool) -> (usize, f64) {
     let mut rec = Recorder::new(Vec::new(), &cfg, opts).expect("recorder");
     let mut last_t = 0.0;
     {
-        let mut obs = |e: &CycleEvent| {
+        let mut obs = |e: &Cycle| {
             rec.write_cycle(e).expect("write");
             last_t = e.t_s;
         };

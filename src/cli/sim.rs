@@ -6,10 +6,11 @@ use anyhow::{Context, Result};
 use morphoplan::config::Config;
 use morphoplan::model::VehicleParams;
 use morphoplan::mpc::WallClock;
+use morphoplan::pipeline::Cycle;
 use morphoplan::plot::Timeline;
 use morphoplan::record::status_name;
 use morphoplan::sim::metrics::Metrics;
-use morphoplan::sim::runner::{self, CycleEvent, SimResult};
+use morphoplan::sim::runner::{self, SimResult};
 use morphoplan::sim::World;
 use std::io::Write;
 use std::path::Path;
@@ -61,7 +62,7 @@ pub fn fly(
     let wall = WallClock::new();
     let mut next_report = 0.0;
     let mut err = std::io::stderr();
-    let mut observer = |e: &CycleEvent| {
+    let mut observer = |e: &Cycle| {
         if let Some(r) = rec.as_deref_mut() {
             r.cycle(e);
         }
@@ -83,8 +84,8 @@ pub fn fly(
 }
 
 /// One progress line of a planner cycle.
-pub fn progress_line(e: &CycleEvent) -> String {
-    let (status, ms) = match e.output {
+pub fn progress_line(e: &Cycle) -> String {
+    let (status, ms) = match &e.output {
         Ok(o) => (status_name(&o.status), o.timings.total_ms),
         Err(x) => (format!("rejected: {x}"), 0.0),
     };

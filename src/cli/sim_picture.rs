@@ -3,22 +3,23 @@
 
 use anyhow::Result;
 use morphoplan::model::{ix, VehicleParams};
+use morphoplan::pipeline::Cycle;
 use morphoplan::plot::{self, ContactMark, Timeline, TopView};
 use morphoplan::sim::metrics::footprint_clearance_m;
-use morphoplan::sim::runner::{CycleEvent, SimResult};
+use morphoplan::sim::runner::SimResult;
 use morphoplan::sim::World;
 use std::path::Path;
 
 /// Adds one planner cycle to the timeline: the state's joint angle, footprint clearance to
 /// the true world and speed, and the solve time.
-pub fn sample(tl: &mut Timeline, world: &World, prm: &VehicleParams, e: &CycleEvent) {
-    let x = e.state;
+pub fn sample(tl: &mut Timeline, world: &World, prm: &VehicleParams, e: &Cycle) {
+    let x = &e.state;
     tl.t_s.push(e.t_s);
     tl.joint_rad.push(x[ix::ALPHA]);
     tl.clearance_m.push(footprint_clearance_m(world, prm, x));
     tl.speed_mps
         .push(x[ix::VN].hypot(x[ix::VE]).hypot(x[ix::VD]));
-    if let Ok(o) = e.output {
+    if let Ok(o) = &e.output {
         tl.solve_ms.push((e.t_s, o.timings.total_ms));
     }
 }

@@ -1,6 +1,7 @@
 //! The vehicle state estimate from the autopilot's telemetry (pure): LOCAL_POSITION_NED gives
 //! position and velocity (NED), ATTITUDE the attitude and body rates in the autopilot's frame,
-//! turned into the configuration frame with δ = factor·α (DESIGN.md §3).
+//! turned into the configuration frame with δ = factor·α (the autopilot's attitude frame is
+//! the configuration frame turned by δ about body z).
 //!
 //! PX4 does not report the joint, so α is the last commanded joint angle passed through the
 //! servo's rate limit (`vehicle.servo_rate_max_radps`, stopped at `vehicle.joint_max_rad`),
@@ -94,6 +95,24 @@ impl Telemetry {
     /// Seconds since the last LOCAL_POSITION_NED; None before the first.
     pub fn position_age_s(&self, t_s: f64) -> Option<f64> {
         self.position.map(|(t, _, _)| t_s - t)
+    }
+
+    /// Seconds since the older of the last LOCAL_POSITION_NED and the last ATTITUDE: the
+    /// state is as old as its oldest part. None before both arrived.
+    pub fn state_age_s(&self, t_s: f64) -> Option<f64> {
+        let (tp, _, _) = self.position?;
+        let (ta, _, _) = self.attitude?;
+        Some(t_s - tp.min(ta))
+    }
+
+    /// The last joint command (rad), which the servo is moving to.
+    pub fn joint_command_rad(&self) -> f64 {
+        self.alpha_cmd_rad
+    }
+
+    /// The last velocity (NED), if any.
+    pub fn velocity_ned_mps(&self) -> Option<[f64; 3]> {
+        self.position.map(|(_, _, v)| v)
     }
 
     /// The last position (NED), if any.

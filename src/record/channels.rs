@@ -13,7 +13,7 @@ use super::types::{schema, PlanRecord, SegmentsRecord, SetpointRecord, StateReco
 use crate::config::Config;
 use crate::model::VehicleParams;
 use crate::perception::Scan;
-use crate::sim::runner::CycleEvent;
+use crate::pipeline::Cycle;
 use serde::Serialize;
 
 /// A channel of the flight record.
@@ -161,19 +161,19 @@ impl CycleEncoder {
 
     /// Every message of one planner cycle: scan, state, segments, the plan (when the planner
     /// accepted the input) and the setpoint, each with its Foxglove views.
-    pub fn cycle(&self, e: &CycleEvent) -> Vec<Message> {
-        let state = StateRecord::from_state(e.t_s, e.state);
+    pub fn cycle(&self, e: &Cycle) -> Vec<Message> {
+        let state = StateRecord::from_state(e.t_s, &e.state);
         let segments = SegmentsRecord {
             t_s: e.scan.stamp_s,
-            segments: e.segments.to_vec(),
+            segments: e.segments.clone(),
         };
-        let mut out = self.scan(e.scan);
+        let mut out = self.scan(&e.scan);
         out.extend(self.state(&state));
         out.extend(self.segments(&segments, state.position_ned_m[2]));
-        if let Ok(o) = e.output {
+        if let Ok(o) = &e.output {
             out.extend(self.plan(&PlanRecord::from_output(o)));
         }
-        out.push(self.setpoint(&SetpointRecord::from_setpoint(e.t_s, e.setpoint)));
+        out.push(self.setpoint(&SetpointRecord::from_setpoint(e.t_s, &e.setpoint)));
         out
     }
 

@@ -9,7 +9,7 @@ use super::types::{PlanRecord, SegmentsRecord, SetpointRecord, StateRecord};
 use super::RecordError;
 use crate::config::Config;
 use crate::perception::Scan;
-use crate::sim::runner::CycleEvent;
+use crate::pipeline::Cycle;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::write::NoSeek;
 use mcap::{Compression, WriteOptions, Writer};
@@ -178,7 +178,7 @@ impl<W: Write> Recorder<W> {
     ///
     /// # Errors
     /// [`RecordError::Io`] / [`RecordError::Mcap`] on write failure.
-    pub fn write_cycle(&mut self, e: &CycleEvent) -> Result<(), RecordError> {
+    pub fn write_cycle(&mut self, e: &Cycle) -> Result<(), RecordError> {
         self.last_z_m = e.state[crate::model::ix::PD];
         let m = self.enc.cycle(e);
         self.write(e.t_s, &m)

@@ -1,23 +1,28 @@
 //! A simulated PX4-like autopilot that speaks the same MAVLink as PX4 (pure: messages in,
 //! messages out, time advanced by the caller). It runs the project's plant and low-level
-//! follower ([`crate::sim::plant`], [`crate::sim::follower`]) at their rates on the received
-//! setpoints, and publishes HEARTBEAT (1 Hz), LOCAL_POSITION_NED (30 Hz) and ATTITUDE (50 Hz).
+//! follower ([`super::plant`], [`super::follower`]) at their rates on the received
+//! setpoints, and publishes HEARTBEAT (1 Hz, PX4 custom modes and the armed flag),
+//! LOCAL_POSITION_NED (30 Hz), ATTITUDE (50 Hz) and EXTENDED_SYS_STATE (2 Hz, landed or in
+//! air), and answers every command with COMMAND_ACK.
 //!
 //! Like PX4 it refuses OFFBOARD (COMMAND_ACK DENIED and a STATUSTEXT) unless setpoints have
 //! been streaming for 1 s without a gap over 0.5 s, and it leaves OFFBOARD for AUTO.LOITER
-//! when setpoints stop for 1 s (PX4's COM_OF_LOSS_T default). The vehicle starts disarmed in
-//! POSCTL, held at its start pose as on a stand at altitude (no take-off phase); once armed
-//! and outside OFFBOARD it holds the position where it was.
+//! when setpoints stop for 1 s (PX4's COM_OF_LOSS_T default). It starts disarmed in POSCTL,
+//! either held at its start pose as on a stand at altitude ([`SimAutopilot::new`], the
+//! in-process `sitl`), or on the ground ([`SimAutopilot::on_ground`]): then it sits there
+//! until armed and given a setpoint above it, takes off, and the ground stops it. Armed and
+//! outside OFFBOARD it holds the position where it was.
 
-use super::codec::{self, MavHeader, MavMessage};
-use super::frames::to_autopilot;
-use super::Setpoint;
+use super::follower::Follower;
+use super::plant::Plant;
 use crate::config::Config;
+use crate::link::codec::{self, MavHeader, MavMessage};
+use crate::link::frames::to_autopilot;
+use crate::link::Setpoint;
 use crate::model::{ix, State, VehicleParams};
-use crate::sim::follower::Follower;
-use crate::sim::plant::Plant;
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavResult, MavSeverity, COMMAND_LONG_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavCmd, MavFrame, MavLandedState, MavResult, MavSeverity, MavVtolState, COMMAND_LONG_DATA,
+    EXTENDED_SYS_STATE_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 
 /// Our MAVLink system id (PX4 SITL's default).
@@ -29,6 +34,10 @@ const OFFBOARD_STREAM_S: f64 = 1.0;
 const STREAM_GAP_S: f64 = 0.5;
 /// PX4's COM_OF_LOSS_T default.
 const OFFBOARD_LOSS_S: f64 = 1.0;
+const EXTENDED_SYS_STATE_RATE_HZ: f64 = 2.0;
+/// Within this height of the ground and this slow, the vehicle is landed.
+const LANDED_HEIGHT_M: f64 = 0.05;
+const LANDED_SPEED_MPS: f64 = 0.2;
 
 /// The simulated autopilot.
 pub struct SimAutopilot {
@@ -48,11 +57,18 @@ pub struct SimAutopilot {
     setpoint: Option<(f64, Setpoint)>,
     stream_since_s: Option<f64>,
     hold: Setpoint,
-    next_s: [f64; 3],
+    /// The ground's z (NED, m) when the vehicle started on it.
+    ground_z_m: Option<f64>,
+    next_s: [f64; 4],
     outbox: Vec<MavMessage>,
     /// Setpoints received (all) and accepted.
     pub setpoints_received: usize,
     pub setpoints_rejected: usize,
+    /// DO_SET_MODE and ARM commands received.
+    pub mode_requests: usize,
+    pub arm_requests: usize,
+    /// STATUSTEXTs received (the companion's), with their receive time.
+    pub texts: Vec<(f64, String)>,
 }
 
 impl SimAutopilot {
@@ -75,12 +91,34 @@ impl SimAutopilot {
             alpha_cmd_rad: x0[ix::ALPHA],
             setpoint: None,
             stream_since_s: None,
-            hold: pose_setpoint(&x0),
-            next_s: [0.0; 3],
+            hold: Setpoint::at_rest(&x0),
+            ground_z_m: None,
+            next_s: [0.0; 4],
             outbox: Vec::new(),
             setpoints_received: 0,
             setpoints_rejected: 0,
+            mode_requests: 0,
+            arm_requests: 0,
+            texts: Vec::new(),
         }
+    }
+
+    /// A vehicle landed on the ground below `x0`'s position (NED z 0), level, at its yaw.
+    pub fn on_ground(cfg: &Config, x0: State) -> Self {
+        let mut x = crate::model::hover_state([x0[ix::PN], x0[ix::PE], 0.0], x0[ix::YAW]);
+        x[ix::ALPHA] = x0[ix::ALPHA];
+        let mut ap = Self::new(cfg, x);
+        ap.ground_z_m = Some(0.0);
+        ap
+    }
+
+    /// On the ground (EXTENDED_SYS_STATE's landed state); a vehicle on a stand never is.
+    pub fn landed(&self) -> bool {
+        let x = &self.plant.x;
+        self.ground_z_m.is_some_and(|g| {
+            let speed = (x[ix::VN].powi(2) + x[ix::VE].powi(2) + x[ix::VD].powi(2)).sqrt();
+            x[ix::PD] >= g - LANDED_HEIGHT_M && speed < LANDED_SPEED_MPS
+        })
     }
 
     /// The true vehicle state (configuration frame).
@@ -115,8 +153,17 @@ impl SimAutopilot {
         match msg {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) => self.on_setpoint(m),
             MavMessage::COMMAND_LONG(c) if c.target_system == SYSTEM_ID || c.target_system == 0 => {
+                match c.command {
+                    MavCmd::MAV_CMD_DO_SET_MODE => self.mode_requests += 1,
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.arm_requests += 1,
+                    _ => {}
+                }
                 let r = self.on_command(c);
                 self.outbox.push(codec::command_ack(c.command, r));
+            }
+            MavMessage::STATUSTEXT(t) => {
+                let text = t.text.to_str().unwrap_or("?").to_string();
+                self.texts.push((self.t_s, text));
             }
             _ => {}
         }
@@ -155,7 +202,7 @@ impl SimAutopilot {
             MavCmd::MAV_CMD_DO_SET_MODE => self.on_set_mode(c),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 == 1.0 => {
                 self.armed = true;
-                self.hold = pose_setpoint(&self.plant.x);
+                self.hold = Setpoint::at_rest(&self.plant.x);
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 == 0.0 => {
@@ -199,7 +246,7 @@ impl SimAutopilot {
             }
             codec::PX4_MAIN_MODE_POSCTL | codec::PX4_MAIN_MODE_AUTO => {
                 self.custom_mode = codec::px4_custom_mode(main, sub);
-                self.hold = pose_setpoint(&self.plant.x);
+                self.hold = Setpoint::at_rest(&self.plant.x);
                 MavResult::MAV_RESULT_ACCEPTED
             }
             _ => MavResult::MAV_RESULT_UNSUPPORTED,
@@ -214,7 +261,7 @@ impl SimAutopilot {
         {
             self.custom_mode =
                 codec::px4_custom_mode(codec::PX4_MAIN_MODE_AUTO, codec::PX4_SUB_MODE_AUTO_LOITER);
-            self.hold = pose_setpoint(&self.plant.x);
+            self.hold = Setpoint::at_rest(&self.plant.x);
             self.outbox.push(codec::statustext(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
                 "Offboard lost: holding (AUTO.LOITER)",
@@ -234,6 +281,7 @@ impl SimAutopilot {
             }
             self.plant
                 .step(self.u_cmd_n, self.alpha_cmd_rad, [0.0; 2], self.plant_dt_s);
+            self.ground_contact();
         } else {
             self.u_cmd_n = [self.hover_n; 4];
             self.next_follower_s = t;
@@ -242,10 +290,29 @@ impl SimAutopilot {
         self.t_s = t + self.plant_dt_s;
     }
 
+    /// The ground stops the vehicle: no sinking into it, and no sliding or tipping on it.
+    fn ground_contact(&mut self) {
+        let Some(g) = self.ground_z_m else { return };
+        let x = &mut self.plant.x;
+        if x[ix::PD] < g {
+            return;
+        }
+        x[ix::PD] = g;
+        for i in [ix::VN, ix::VE, ix::ROLL, ix::PITCH, ix::P, ix::Q, ix::R] {
+            x[i] = 0.0;
+        }
+        x[ix::VD] = x[ix::VD].min(0.0);
+    }
+
     fn publish(&mut self, t: f64) {
         let ms = (t * 1000.0) as u64 as u32;
         let x = self.plant.x;
-        let periods = [1.0, 1.0 / LOCAL_POSITION_RATE_HZ, 1.0 / ATTITUDE_RATE_HZ];
+        let periods = [
+            1.0,
+            1.0 / LOCAL_POSITION_RATE_HZ,
+            1.0 / ATTITUDE_RATE_HZ,
+            1.0 / EXTENDED_SYS_STATE_RATE_HZ,
+        ];
         for (k, period) in periods.iter().enumerate() {
             if t + 1e-9 < self.next_s[k] {
                 continue;
@@ -258,6 +325,7 @@ impl SimAutopilot {
                     [x[ix::PN], x[ix::PE], x[ix::PD]],
                     [x[ix::VN], x[ix::VE], x[ix::VD]],
                 ),
+                3 => self.extended_sys_state(),
                 _ => {
                     let (e, w) = to_autopilot(
                         [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
@@ -271,13 +339,16 @@ impl SimAutopilot {
     }
 }
 
-/// A setpoint holding a state's position, yaw and joint angle.
-fn pose_setpoint(x: &State) -> Setpoint {
-    Setpoint {
-        p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
-        v_ned_mps: [0.0; 3],
-        a_ned_mps2: [0.0; 3],
-        yaw_rad: x[ix::YAW],
-        joint_rad: x[ix::ALPHA],
+impl SimAutopilot {
+    /// EXTENDED_SYS_STATE: landed or in the air (a vehicle on a stand is in the air).
+    fn extended_sys_state(&self) -> MavMessage {
+        MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+            vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+            landed_state: if self.landed() {
+                MavLandedState::MAV_LANDED_STATE_ON_GROUND
+            } else {
+                MavLandedState::MAV_LANDED_STATE_IN_AIR
+            },
+        })
     }
 }
