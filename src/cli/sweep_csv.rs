@@ -227,6 +227,8 @@ mod tests {
             first_contact: Some(morphoplan::sim::metrics::Contact {
                 t_s: 4.5,
                 p_ne_m: [1.0, 2.0],
+                yaw_rad: 0.0,
+                joint_rad: 1.5,
                 obstacle: 2,
                 part: "prop 3".into(),
                 depth_m: 0.01,

@@ -77,6 +77,9 @@ pub struct Contact {
     pub t_s: f64,
     /// The vehicle's (north, east) position then, m.
     pub p_ne_m: [f64; 2],
+    /// Its yaw ψ (configuration frame) and joint angle α then, rad.
+    pub yaw_rad: f64,
+    pub joint_rad: f64,
     /// Index of the obstacle in the scenario's `[[obstacles]]` list (0-based).
     pub obstacle: usize,
     /// The footprint part that touched ("prop 1" … "prop 4", "arm 1", "arm 2").

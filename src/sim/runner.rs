@@ -122,6 +122,8 @@ impl<'w> Stats<'w> {
                 self.contact = Some(Contact {
                     t_s,
                     p_ne_m: [x[ix::PN], x[ix::PE]],
+                    yaw_rad: x[ix::YAW],
+                    joint_rad: x[ix::ALPHA],
                     obstacle,
                     part: part.to_string(),
                     depth_m: -c.min_m,
