@@ -13,6 +13,7 @@ pub mod daemon;
 pub mod geom;
 pub mod lidar;
 pub mod link;
+pub mod live;
 pub mod model;
 pub mod mpc;
 pub mod perception;
