@@ -75,6 +75,16 @@ enum Command {
         /// is reported at once, recording stops, the flight finishes, and the exit is 2.
         #[arg(long, conflicts_with = "all")]
         record: Option<PathBuf>,
+        /// Serve the flight live to Foxglove on ADDR:PORT (e.g. 127.0.0.1:8765; port 0 picks
+        /// one): the record's channels and a status channel over the Foxglove WebSocket
+        /// protocol. Needs --realtime.
+        #[arg(
+            long,
+            value_name = "ADDR:PORT",
+            requires = "realtime",
+            conflicts_with = "all"
+        )]
+        foxglove: Option<String>,
     },
     /// The onboard daemon: LiDAR → segments → MPC at 10 Hz → setpoints to PX4 over MAVLink.
     /// By default it never changes the autopilot's mode or arms: it streams setpoints that
@@ -104,6 +114,11 @@ enum Command {
         /// Stop after this many seconds (default: until Ctrl-C).
         #[arg(long)]
         duration: Option<f64>,
+        /// Serve the flight live to Foxglove on ADDR:PORT (e.g. 0.0.0.0:8765 for the ground
+        /// station's network): the record's channels and the link status over the Foxglove
+        /// WebSocket protocol.
+        #[arg(long, value_name = "ADDR:PORT")]
+        foxglove: Option<String>,
     },
     /// The daemon against a simulated PX4-like autopilot over loopback UDP (MAVLink), with the
     /// scenario's ray-cast LiDAR from the autopilot's pose, on simulated time (in one process,
@@ -130,6 +145,15 @@ enum Command {
         /// Write a flight record (MCAP).
         #[arg(long, conflicts_with = "mavlink")]
         record: Option<PathBuf>,
+        /// Serve the flight live to Foxglove on ADDR:PORT, as `sim --foxglove`. Needs
+        /// --realtime (in a served run, give it to the `run` instead).
+        #[arg(
+            long,
+            value_name = "ADDR:PORT",
+            requires = "realtime",
+            conflicts_with = "mavlink"
+        )]
+        foxglove: Option<String>,
         /// Serve the vehicle to a companion process: udpout:HOST:PORT (e.g.
         /// udpout:127.0.0.1:14540, where `run` listens) or udpin:HOST:PORT.
         #[arg(long, requires = "lidar_pty")]
@@ -286,6 +310,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             realtime,
             jobs,
             record,
+            foxglove,
         } => {
             let args = cli::sim::SimArgs {
                 config: load_config(config.as_ref())?,
@@ -301,6 +326,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         json: json.as_deref(),
                         png: png.as_deref(),
                         record: record.as_deref(),
+                        foxglove: foxglove.as_deref().map(cli::listen_addr).transpose()?,
                     };
                     cli::sim::run_one(scenario.as_deref(), &args, &out)?
                 }
@@ -318,6 +344,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             reference,
             record,
             duration,
+            foxglove,
         } => {
             if let Some(d) = duration {
                 anyhow::ensure!(d.is_finite() && d > 0.0, "--duration {d}: must be > 0 s");
@@ -331,6 +358,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 record: record.as_deref(),
                 reference: reference.as_deref(),
                 duration_s: duration,
+                foxglove: foxglove.as_deref().map(cli::listen_addr).transpose()?,
             })
         }
         Command::Sitl {
@@ -340,6 +368,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             realtime,
             record: _,
+            foxglove: _,
             mavlink: Some(mavlink),
             lidar_pty: Some(lidar_pty),
             lidar_outage,
@@ -372,6 +401,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
             realtime,
             record,
+            foxglove,
             ..
         } => {
             let args = cli::sim::SimArgs {
@@ -386,6 +416,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 &args,
                 json.as_deref(),
                 record.as_deref(),
+                foxglove.as_deref().map(cli::listen_addr).transpose()?,
             )?;
             Ok(if ok {
                 ExitCode::SUCCESS

@@ -126,6 +126,7 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
         })
         .unwrap(),
         recorder: None,
+        live: None,
     };
     let opts = Options {
         epoch,

@@ -28,7 +28,7 @@ fn companion_and_simulated_autopilot_reach_offboard_arm_and_fly_to_the_goal() {
     let cfg = Config::default();
     let mut cycles = 0;
     let mut first_cycle_north = None;
-    let res = sitl::run(&short_open_field(), &cfg, &WallClock::new(), &mut |c| {
+    let res = sitl::run(&short_open_field(), &cfg, &WallClock::new(), &mut |c, _| {
         cycles += 1;
         let _ = first_cycle_north.get_or_insert(c.state[ix::PN]);
     })

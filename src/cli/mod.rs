@@ -15,6 +15,31 @@ pub mod sweep;
 pub mod sweep_csv;
 pub mod sweep_plan;
 
+/// Parses `--foxglove ADDR:PORT` (a host name is resolved, its first address taken).
+///
+/// # Errors
+/// A value that is not an address with a port, naming it.
+pub fn listen_addr(s: &str) -> anyhow::Result<std::net::SocketAddr> {
+    use std::net::ToSocketAddrs;
+    let bad = |why: String| {
+        anyhow::anyhow!(
+            "--foxglove {s:?}: {why}; expected ADDR:PORT, e.g. 127.0.0.1:8765 or 0.0.0.0:8765"
+        )
+    };
+    s.to_socket_addrs()
+        .map_err(|e| bad(e.to_string()))?
+        .next()
+        .ok_or_else(|| bad("no address".into()))
+}
+
+/// The line that tells where the live view is.
+pub fn live_banner(addr: std::net::SocketAddr) -> String {
+    format!(
+        "live view: ws://{addr} (Foxglove: Open connection → Foxglove WebSocket; layout \
+         docs/foxglove-layout.json)"
+    )
+}
+
 /// Logs through `tracing` to stderr with timestamps: `RUST_LOG` when set, else `level`
 /// (`log.level`). A bad filter falls back to `info` with a note.
 pub fn init_logging(level: &str) {

@@ -8,6 +8,7 @@ use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
 use morphoplan::daemon::lidar_feed::LidarFeed;
+use morphoplan::daemon::live::LiveView;
 use morphoplan::daemon::planner::PlannerThread;
 use morphoplan::daemon::recorder::{RecordSink, RecorderThread};
 use morphoplan::daemon::shell::{self, Options, Parts};
@@ -17,6 +18,7 @@ use morphoplan::lidar::source::LidarSource;
 use morphoplan::link::Endpoint;
 use morphoplan::pipeline::{Cycle, PlanStage};
 use morphoplan::sim::metrics::percentile;
+use std::net::SocketAddr;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -30,6 +32,8 @@ pub struct RunArgs<'a> {
     pub record: Option<&'a Path>,
     pub reference: Option<&'a Path>,
     pub duration_s: Option<f64>,
+    /// Serve the live view here.
+    pub foxglove: Option<SocketAddr>,
 }
 
 impl RecordSink for FlightRecorder {
@@ -83,12 +87,23 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         cfg.link.request_offboard,
         cfg.link.arm
     );
+    let live = match a.foxglove {
+        Some(addr) => {
+            let l = rt
+                .block_on(LiveView::serve(addr, cfg))
+                .with_context(|| format!("serving the live view on {addr}"))?;
+            info!("{}", super::live_banner(l.local_addr()));
+            Some(l)
+        }
+        None => None,
+    };
     let parts = Parts {
         transport,
         peer,
         lidar: LidarFeed::spawn(stream, cfg.lidar.clone(), a.lidar.to_string(), epoch)?,
         planner: PlannerThread::spawn(PlanStage::new(cfg, cfg, waypoints))?,
         recorder,
+        live,
     };
     let opts = Options {
         epoch,
@@ -129,7 +144,8 @@ pub fn summary(t: &Totals) -> String {
     format!(
         "run: {:.1} s, {} planner cycles ({solve}), {latency}, {} setpoints ({:.1} Hz); \
          ignored {} datagrams from other addresses, {} messages from other systems, {} \
-         datagrams without MAVLink; {} cycles not recorded; {}; final phase {}",
+         datagrams without MAVLink; {} cycles not recorded, {} not published live; {}; final \
+         phase {}",
         t.duration_s,
         t.cycles,
         t.setpoints_sent,
@@ -138,6 +154,7 @@ pub fn summary(t: &Totals) -> String {
         t.foreign_messages,
         t.garbage_datagrams,
         t.record_dropped,
+        t.live_dropped,
         resources(),
         t.final_phase
     )

@@ -4,6 +4,8 @@
 use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
+use morphoplan::daemon::live::{LiveStats, LiveView};
+use morphoplan::live::LinkStatus;
 use morphoplan::model::VehicleParams;
 use morphoplan::mpc::WallClock;
 use morphoplan::pipeline::Cycle;
@@ -13,6 +15,7 @@ use morphoplan::sim::metrics::Metrics;
 use morphoplan::sim::runner::{self, SimResult};
 use morphoplan::sim::World;
 use std::io::Write;
+use std::net::SocketAddr;
 use std::path::Path;
 
 /// The scenario flown when none is named (bundled, so a fresh clone can fly it).
@@ -49,11 +52,13 @@ pub fn load_world(path: Option<&Path>) -> Result<World> {
     })
 }
 
-/// Flies one scenario, printing progress to stderr and recording each cycle into `rec`.
+/// Flies one scenario, printing progress to stderr, recording each cycle into `rec` and
+/// publishing it to `live`.
 pub fn fly(
     world: &World,
     args: &SimArgs,
     mut rec: Option<&mut FlightRecorder>,
+    live: Option<&LiveView>,
 ) -> (SimResult, Timeline) {
     let cfg = args.effective();
     let prm = VehicleParams::from(&cfg.vehicle);
@@ -62,9 +67,14 @@ pub fn fly(
     let wall = WallClock::new();
     let mut next_report = 0.0;
     let mut err = std::io::stderr();
+    let mut cycles = 0;
     let mut observer = |e: &Cycle| {
+        cycles += 1;
         if let Some(r) = rec.as_deref_mut() {
             r.cycle(e);
+        }
+        if let Some(l) = live {
+            publish(l, e, cycles);
         }
         super::sim_picture::sample(&mut timeline, world, &prm, e);
         if args.realtime {
@@ -81,6 +91,35 @@ pub fn fly(
     };
     let res = runner::run(world, &cfg, &clock, &mut observer);
     (res, timeline)
+}
+
+/// A cycle of a flight without a link, and its status, to the live view's clients.
+pub fn publish(live: &LiveView, c: &Cycle, cycles: u64) {
+    live.publish_cycle(c);
+    if live.has_clients() {
+        live.publish_status(LinkStatus::simulated(c, cycles, live.dropped()));
+    }
+}
+
+/// Starts the live view on `addr` (`--foxglove`) on its own thread, and says where it is.
+///
+/// # Errors
+/// When the address cannot be served.
+pub fn start_live(addr: Option<SocketAddr>, cfg: &Config) -> Result<Option<LiveView>> {
+    let Some(addr) = addr else { return Ok(None) };
+    let l =
+        LiveView::spawn(addr, cfg).with_context(|| format!("serving the live view on {addr}"))?;
+    eprintln!("{}", super::live_banner(l.local_addr()));
+    Ok(Some(l))
+}
+
+/// The live view's figures at the end of a flight.
+pub fn live_summary(s: &LiveStats) -> String {
+    format!(
+        "live view: {} client(s) served, {} cycles not published (publisher behind), {} \
+         messages missed by slow clients",
+        s.served, s.dropped_cycles, s.lagged_messages
+    )
 }
 
 /// One progress line of a planner cycle.
@@ -148,6 +187,8 @@ pub struct Outputs<'a> {
     pub json: Option<&'a str>,
     pub png: Option<&'a Path>,
     pub record: Option<&'a Path>,
+    /// Serve the live view here (with `--realtime`).
+    pub foxglove: Option<SocketAddr>,
 }
 
 /// `sim SCENARIO`: returns whether the expectations were met.
@@ -165,8 +206,12 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
         "flying {} ({:.0} s limit): {}",
         world.name, world.duration_s, world.description
     );
-    let (res, timeline) = fly(&world, args, rec.as_mut());
+    let live = start_live(out.foxglove, &args.effective())?;
+    let (res, timeline) = fly(&world, args, rec.as_mut(), live.as_ref());
     println!("{}", summary(&res.metrics));
+    if let Some(l) = live {
+        eprintln!("{}", live_summary(&l.close()));
+    }
     if let Some(r) = rec {
         r.finish()?;
     }

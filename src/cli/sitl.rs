@@ -4,13 +4,18 @@
 //! `sim` plus the link's figures. With `--mavlink … --lidar-pty …` it serves the vehicle in
 //! real time to a companion in another process instead ([`serve`]).
 
-use super::sim::{load_world, progress_line, summary, SimArgs};
+use super::sim::{live_summary, load_world, progress_line, start_live, summary, SimArgs};
 use super::sim_record::FlightRecorder;
 use anyhow::{Context, Result};
 use morphoplan::config::Config;
+use morphoplan::daemon::companion::LinkStage;
+use morphoplan::daemon::live::LiveView;
 use morphoplan::daemon::px4_sitl::{self, ServeOptions, Served};
 use morphoplan::daemon::sitl::{self, LinkFigures};
+use morphoplan::daemon::status::{link_status, Extra};
 use morphoplan::mpc::{Clock, WallClock};
+use morphoplan::pipeline::Cycle;
+use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -33,6 +38,33 @@ pub fn link_summary(l: &LinkFigures) -> String {
     )
 }
 
+/// The in-process link's status for the live view: the status line's figures, with the
+/// setpoint rate over the last planner period of simulated time.
+#[derive(Default)]
+struct LiveStatusFeed {
+    extra: Extra,
+    /// Setpoints sent and the time at the previous cycle.
+    last: (u64, f64),
+}
+
+impl LiveStatusFeed {
+    fn publish(&mut self, live: &LiveView, c: &Cycle, link: &mut LinkStage) {
+        self.extra.note_cycle(c);
+        live.publish_cycle(c);
+        if !live.has_clients() {
+            return;
+        }
+        let (sent, t0) = self.last;
+        if c.t_s > t0 {
+            self.extra.setpoint_rate_hz =
+                link.setpoints_sent.saturating_sub(sent) as f64 / (c.t_s - t0);
+        }
+        self.last = (link.setpoints_sent, c.t_s);
+        self.extra.live_dropped = live.dropped();
+        live.publish_status(link_status(link, c.t_s, &self.extra, "sitl"));
+    }
+}
+
 /// Runs one SITL flight; returns whether the scenario's expectations were met.
 ///
 /// # Errors
@@ -42,9 +74,12 @@ pub fn run(
     args: &SimArgs,
     json: Option<&str>,
     record: Option<&Path>,
+    foxglove: Option<SocketAddr>,
 ) -> Result<bool> {
     let world = load_world(path)?;
     let cfg = args.effective();
+    let live = start_live(foxglove, &cfg)?;
+    let mut status = LiveStatusFeed::default();
     let mut rec = match record {
         Some(p) => Some(FlightRecorder::create(p, &cfg, &world)?),
         None => None,
@@ -56,9 +91,12 @@ pub fn run(
     let clock = WallClock::new();
     let wall = WallClock::new();
     let mut next_report = 0.0;
-    let res = sitl::run(&world, &cfg, &clock, &mut |c| {
+    let res = sitl::run(&world, &cfg, &clock, &mut |c, link| {
         if let Some(r) = rec.as_mut() {
             r.cycle(c);
+        }
+        if let Some(l) = &live {
+            status.publish(l, c, link);
         }
         if args.realtime {
             let lag = c.t_s - wall.now_s();
@@ -73,6 +111,9 @@ pub fn run(
     })
     .context("sitl: loopback UDP")?;
     println!("{}\n{}", summary(&res.metrics), link_summary(&res.link));
+    if let Some(l) = live {
+        eprintln!("{}", live_summary(&l.close()));
+    }
     if let Some(r) = rec {
         r.finish()?;
     }

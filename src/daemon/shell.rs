@@ -1,7 +1,8 @@
 //! `run`'s async shell on a tokio runtime: one task drives the MAVLink transport, the
 //! setpoint stream, the 10 Hz planner dispatch, the status line, signals and the deadline;
 //! the planner, the LiDAR and the recorder run on their own threads ([`super::planner`],
-//! [`super::lidar_feed`], [`super::recorder`]). The core stays synchronous and clock-free:
+//! [`super::lidar_feed`], [`super::recorder`]); the live view's server runs on this runtime
+//! and encodes on its own thread ([`super::live`]). The core stays synchronous and clock-free:
 //! time enters here, as seconds since the run's epoch.
 //!
 //! Stopping: the first SIGINT or SIGTERM, the deadline, or a fault ends the loop; the link
@@ -12,9 +13,10 @@
 
 use super::companion::LinkStage;
 use super::lidar_feed::LidarFeed;
+use super::live::LiveView;
 use super::planner::{Job, PlannerThread};
 use super::recorder::RecorderThread;
-use super::status::{describe, status_line, Extra, Totals};
+use super::status::{describe, link_status, status_line, Extra, Totals};
 use super::transport::{Incoming, Transport};
 use crate::config::Config;
 use crate::link::peer::PeerLock;
@@ -43,6 +45,8 @@ pub struct Parts {
     pub lidar: LidarFeed,
     pub planner: PlannerThread,
     pub recorder: Option<RecorderThread>,
+    /// The Foxglove live view, serving from this runtime.
+    pub live: Option<LiveView>,
 }
 
 /// How the run is bounded.
@@ -112,7 +116,7 @@ pub async fn run(cfg: &Config, mut parts: Parts, opts: Options) -> std::io::Resu
                 Err(e) => run.set_fault(format!("MAVLink transport: {e}")),
             },
             d = parts.planner.results.recv() => match d {
-                Some(d) => run.cycle_done(d, parts.recorder.as_mut()),
+                Some(d) => run.cycle_done(d, parts.live.as_ref(), parts.recorder.as_mut(), now()),
                 None => run.set_fault("the planner thread died".into()),
             },
             c = parts.lidar.newest.changed(), if !run.lidar_closed => match c {
@@ -129,7 +133,7 @@ pub async fn run(cfg: &Config, mut parts: Parts, opts: Options) -> std::io::Resu
                 let spacing = 0.95 / PLANNER_RATE_HZ;
                 run.dispatch(&parts, now(), cfg.safety.scan_timeout_s, spacing);
             }
-            _ = status_tick.tick() => run.status(now(), &parts.lidar),
+            _ = status_tick.tick() => run.status(now(), &parts),
             _ = poll.tick() => {}
         }
         let t = now();
@@ -185,22 +189,39 @@ impl Run {
         }
     }
 
-    fn cycle_done(&mut self, d: super::planner::Done, rec: Option<&mut RecorderThread>) {
+    fn cycle_done(
+        &mut self,
+        d: super::planner::Done,
+        live: Option<&LiveView>,
+        rec: Option<&mut RecorderThread>,
+        t: f64,
+    ) {
         self.busy = false;
         let mut c = d.cycle;
         if self.link.take_cycle(&mut c) {
             self.pending_latency = Some(d.scan_received_s);
         }
         self.tot.cycles += 1;
-        self.extra.cycles = self.tot.cycles;
+        self.extra.note_cycle(&c);
         if let Ok(o) = &c.output {
             self.tot.solve_ms.push(o.timings.total_ms);
-            self.extra.last_solve_ms = Some(o.timings.total_ms);
+        }
+        if let Some(l) = live {
+            l.publish_cycle(&c);
+            self.publish_status(l, t);
         }
         if let Some(r) = rec {
             if !r.push(c) {
                 self.set_fault("the recorder thread died".into());
             }
+        }
+    }
+
+    /// The link status to the live view's clients, if any.
+    fn publish_status(&mut self, live: &LiveView, t: f64) {
+        if live.has_clients() {
+            self.extra.live_dropped = live.dropped();
+            live.publish_status(link_status(&mut self.link, t, &self.extra, "run"));
         }
     }
 
@@ -246,11 +267,14 @@ impl Run {
         });
     }
 
-    fn status(&mut self, t: f64, lidar: &LidarFeed) {
+    fn status(&mut self, t: f64, parts: &Parts) {
         let sent = self.link.setpoints_sent - self.sent_at_status;
         self.sent_at_status = self.link.setpoints_sent;
         self.extra.setpoint_rate_hz = sent as f64;
-        self.extra.lidar = lidar.counts();
+        self.extra.lidar = parts.lidar.counts();
+        if let Some(l) = &parts.live {
+            self.publish_status(l, t);
+        }
         if t > 0.5 {
             info!("{}", status_line(&mut self.link, t, &self.extra));
         }
@@ -317,6 +341,7 @@ async fn finish(mut run: Run, mut parts: Parts, t: f64) -> std::io::Result<Total
     tot.foreign_datagrams = run.link.peer().foreign_datagrams;
     tot.foreign_messages = run.link.offboard().foreign_messages;
     tot.record_dropped = parts.recorder.as_ref().map_or(0, |r| r.dropped);
+    tot.live_dropped = parts.live.take().map_or(0, |l| l.close().dropped_cycles);
     tot.final_phase = format!("{:?}", run.link.offboard().phase());
     tot.fault = run.fault.map(|(_, w)| w);
     Ok(tot)

@@ -12,7 +12,7 @@
 //! load except through the planner's budget (`sim.wall_clock_budget`, as in `sim`) and a
 //! datagram that loopback delivers one plant step late.
 
-use super::companion::Companion;
+use super::companion::{Companion, LinkStage};
 use crate::config::Config;
 use crate::link::codec::{self, Framer};
 use crate::link::peer::PeerLock;
@@ -67,7 +67,7 @@ fn sockets() -> Result<Sockets, UdpError> {
 }
 
 /// Flies `world` with the companion and the simulated autopilot until the goal or the
-/// scenario's duration; `observer` sees each planner cycle.
+/// scenario's duration; `observer` sees each planner cycle and the link after it.
 ///
 /// # Errors
 /// When the loopback sockets cannot be opened or used.
@@ -75,7 +75,7 @@ pub fn run(
     world: &World,
     cfg: &Config,
     clock: &dyn Clock,
-    observer: &mut dyn FnMut(&Cycle),
+    observer: &mut dyn FnMut(&Cycle, &mut LinkStage),
 ) -> Result<SitlResult, UdpError> {
     let mut cfg = cfg.clone();
     cfg.link.request_offboard = true;
@@ -122,7 +122,7 @@ pub fn run(
             );
             if let Some(c) = comp.plan_cycle(&scan, t, clock) {
                 st.record_cycle(&c.output, [x[0], x[1]], &wps);
-                observer(&c);
+                observer(&c, &mut comp.link);
             }
         }
         let to = comp.link.destination();

@@ -5,7 +5,10 @@ use super::companion::LinkStage;
 use crate::lidar::serial::LidarCounts;
 use crate::link::codec::PX4_MAIN_MODE_OFFBOARD;
 use crate::link::LinkEvent;
+use crate::live::LinkStatus;
 use crate::model::ix;
+use crate::pipeline::Cycle;
+use crate::record::status_name;
 
 /// One line for a link event.
 pub fn describe(e: &LinkEvent) -> String {
@@ -45,45 +48,84 @@ pub fn describe(e: &LinkEvent) -> String {
 }
 
 /// The status line's inputs beyond the link stage.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Extra {
     /// Setpoints sent over the last status period, per second.
     pub setpoint_rate_hz: f64,
     pub cycles: u64,
     pub last_solve_ms: Option<f64>,
+    pub last_plan_status: Option<String>,
     pub lidar: Option<LidarCounts>,
+    /// Cycles the live view did not publish (its publisher was behind).
+    pub live_dropped: u64,
+}
+
+impl Extra {
+    /// Counts a finished cycle and keeps its solve time and the planner's status.
+    pub fn note_cycle(&mut self, c: &Cycle) {
+        self.cycles += 1;
+        match &c.output {
+            Ok(o) => {
+                self.last_solve_ms = Some(o.timings.total_ms);
+                self.last_plan_status = Some(status_name(&o.status));
+            }
+            Err(e) => self.last_plan_status = Some(format!("rejected: {e}")),
+        }
+    }
+}
+
+/// The link's status at `t_s`, as the live view publishes it; `source` names the command.
+pub fn link_status(link: &mut LinkStage, t_s: f64, x: &Extra, source: &str) -> LinkStatus {
+    let pose = link.state(t_s);
+    let ob = link.offboard();
+    let mode = ob.autopilot_mode();
+    LinkStatus {
+        t_s,
+        source: source.into(),
+        phase: format!("{:?}", ob.phase()),
+        autopilot_mode: mode.map(|m| {
+            if m.main_mode == PX4_MAIN_MODE_OFFBOARD {
+                "OFFBOARD".to_string()
+            } else {
+                format!("main mode {}", m.main_mode)
+            }
+        }),
+        armed: mode.map(|m| m.armed),
+        landed: ob.landed(),
+        heartbeat_age_s: ob.heartbeat_age_s(t_s),
+        telemetry_age_s: ob.telemetry_age_s(t_s),
+        scan_age_s: ob.scan_age_s(t_s),
+        position_ned_m: pose.map(|s| [s[ix::PN], s[ix::PE], s[ix::PD]]),
+        joint_rad: pose.map(|s| s[ix::ALPHA]),
+        setpoint_rate_hz: Some(x.setpoint_rate_hz),
+        cycles: x.cycles,
+        last_solve_ms: x.last_solve_ms,
+        plan_status: x.last_plan_status.clone(),
+        peer: link.destination().map(|p| p.to_string()),
+        foreign_datagrams: link.peer().foreign_datagrams,
+        foreign_messages: ob.foreign_messages,
+        garbage_datagrams: link.garbage_datagrams,
+        live_dropped: x.live_dropped,
+    }
 }
 
 /// The ~1 Hz status line at `t_s`.
 pub fn status_line(link: &mut LinkStage, t_s: f64, x: &Extra) -> String {
+    let s = link_status(link, t_s, x, "run");
     let age = |a: Option<f64>| a.map_or("-".to_string(), |a| format!("{a:.2} s"));
-    let ob = link.offboard();
-    let mode = match ob.autopilot_mode() {
-        Some(m) if m.main_mode == PX4_MAIN_MODE_OFFBOARD => "OFFBOARD".to_string(),
-        Some(m) => format!("main mode {}", m.main_mode),
-        None => "no autopilot".into(),
-    };
-    let armed = ob.autopilot_mode().is_some_and(|m| m.armed);
-    let landed = match ob.landed() {
+    let mode = s.autopilot_mode.as_deref().unwrap_or("no autopilot");
+    let landed = match s.landed {
         Some(true) => " landed",
         Some(false) => " in air",
         None => "",
     };
-    let (hb, tel, scan) = (
-        age(ob.heartbeat_age_s(t_s)),
-        age(ob.telemetry_age_s(t_s)),
-        age(ob.scan_age_s(t_s)),
-    );
-    let (phase, foreign_msgs) = (format!("{:?}", ob.phase()), ob.foreign_messages);
-    let pose = link.state(t_s).map_or("no fresh state".to_string(), |s| {
-        format!(
-            "north {:6.2} east {:6.2} alt {:4.2} joint {:4.2} rad",
-            s[ix::PN],
-            s[ix::PE],
-            -s[ix::PD],
-            s[ix::ALPHA]
-        )
-    });
+    let pose = match (s.position_ned_m, s.joint_rad) {
+        (Some(p), Some(a)) => format!(
+            "north {:6.2} east {:6.2} alt {:4.2} joint {a:4.2} rad",
+            p[0], p[1], -p[2]
+        ),
+        _ => "no fresh state".to_string(),
+    };
     let lidar = x.lidar.map_or(String::new(), |c| {
         format!(
             "  lidar {} ok / {} rejected / {} sessions",
@@ -91,19 +133,23 @@ pub fn status_line(link: &mut LinkStage, t_s: f64, x: &Extra) -> String {
         )
     });
     format!(
-        "t {t_s:6.1} s  {phase}  {mode}{}{landed}  heartbeat {hb}  telemetry {tel}  scan {scan}  \
+        "t {t_s:6.1} s  {}  {mode}{}{landed}  heartbeat {}  telemetry {}  scan {}  \
          {pose}  setpoints {:4.1} Hz  cycles {}  solve {}  peer {}  ignored: {} datagrams \
-         from other addresses, {foreign_msgs} messages from other systems, {} without \
+         from other addresses, {} messages from other systems, {} without \
          MAVLink{lidar}",
-        if armed { " armed" } else { "" },
+        s.phase,
+        if s.armed == Some(true) { " armed" } else { "" },
+        age(s.heartbeat_age_s),
+        age(s.telemetry_age_s),
+        age(s.scan_age_s),
         x.setpoint_rate_hz,
-        x.cycles,
-        x.last_solve_ms
+        s.cycles,
+        s.last_solve_ms
             .map_or("-".to_string(), |m| format!("{m:.1} ms")),
-        link.destination()
-            .map_or("-".to_string(), |p| p.to_string()),
-        link.peer().foreign_datagrams,
-        link.garbage_datagrams,
+        s.peer.as_deref().unwrap_or("-"),
+        s.foreign_datagrams,
+        s.foreign_messages,
+        s.garbage_datagrams,
     )
 }
 
@@ -121,6 +167,8 @@ pub struct Totals {
     pub foreign_messages: u64,
     /// Cycles the recorder could not keep up with (dropped, not written).
     pub record_dropped: u64,
+    /// Cycles the live view did not publish (its publisher was behind).
+    pub live_dropped: u64,
     pub final_phase: String,
     /// Why the run stopped early: a task failed (the exit is then non-zero).
     pub fault: Option<String>,
