@@ -1,0 +1,357 @@
+//! The live view answers an independent Foxglove WebSocket client (tests/peers/
+//! foxglove_client.py on the PyPI `websockets` package; skipped with a note when missing,
+//! failing instead when `CI` is set): the advertised channels with their schemas, a message
+//! on each of scan, segments, plan, footprint and status, a status answer to each bad
+//! request; the server itself (`LiveView`), and wired into `sim --realtime --foxglove` and
+//! `run --foxglove`.
+//!
+//! Publishing loops are bounded by a count and end when the peer exits; the peer has its own
+//! timeout. Nothing here depends on how fast the machine is.
+
+#[path = "common/peer.rs"]
+mod peer;
+
+use morphoplan::config::Config;
+use morphoplan::daemon::live::LiveView;
+use morphoplan::live::{LinkStatus, LiveChannel};
+use morphoplan::model::hover_state;
+use morphoplan::mpc::WallClock;
+use morphoplan::perception::Scan;
+use morphoplan::pipeline::{Cycle, PlanStage};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::Duration;
+
+/// The topics the issue asks a message on.
+const EXPECTED: [&str; 5] = [
+    "/foxglove/scan",
+    "/foxglove/segments",
+    "/foxglove/plan",
+    "/foxglove/footprint",
+    "/morphoplan/status",
+];
+
+fn have_peer() -> bool {
+    let have = Command::new("python3")
+        .args(["-c", "import websockets.sync.client"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !have {
+        peer::missing("python3 with websockets");
+    }
+    have
+}
+
+fn peer(addr: SocketAddr, args: &[&str]) -> Child {
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/peers/foxglove_client.py"
+    );
+    Command::new("python3")
+        .arg(script)
+        .arg(format!("ws://{addr}"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3")
+}
+
+fn expect_args() -> Vec<&'static str> {
+    EXPECTED.iter().flat_map(|t| ["--expect", *t]).collect()
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// A revolution in a room with a wall 1.5 m ahead, 6 m elsewhere.
+fn wall_scan() -> Scan {
+    let n = 720;
+    let angles_rad: Vec<f64> = (0..n)
+        .map(|i| f64::from(i) * std::f64::consts::TAU / f64::from(n))
+        .collect();
+    let ranges_m = angles_rad
+        .iter()
+        .map(|a| {
+            let c = a.cos();
+            if c > 0.3 {
+                1.5 / c
+            } else {
+                6.0
+            }
+        })
+        .collect();
+    Scan {
+        stamp_s: 0.0,
+        angles_rad,
+        ranges_m,
+        quality: None,
+    }
+}
+
+/// A real planner cycle: hovering 1.2 m up before the wall, flying towards a point beside it.
+fn cycle(cfg: &Config) -> Cycle {
+    let mut stage = PlanStage::new(cfg, cfg, Some(vec![[1.0, 1.0, 1.2]]));
+    let c = stage.cycle(
+        hover_state([0.0, 0.0, -1.2], 0.0),
+        &wall_scan(),
+        0.0,
+        &WallClock::new(),
+    );
+    assert!(c.output.is_ok(), "{:?}", c.output.err());
+    assert!(!c.segments.is_empty(), "the wall gave no segment");
+    c
+}
+
+/// Publishes cycles (10 ms apart) until the peer exits; at most 6000 of them.
+fn publish_until_done(live: &LiveView, c: &Cycle, mut child: Child) -> Output {
+    let mut c = c.clone();
+    for k in 0..6000u64 {
+        if child.try_wait().expect("peer").is_some() {
+            break;
+        }
+        c.t_s = 0.1 * k as f64;
+        live.publish_cycle(&c);
+        live.publish_status(LinkStatus::simulated(&c, k + 1, live.dropped()));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    if child.try_wait().expect("peer").is_none() {
+        let _ = child.kill();
+    }
+    child.wait_with_output().expect("peer output")
+}
+
+fn line<'a>(out: &'a str, prefix: &str) -> &'a str {
+    out.lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line {prefix}… in\n{out}"))
+}
+
+#[test]
+fn the_live_server_answers_a_foxglove_client_with_the_advertised_channels() {
+    if !have_peer() {
+        return;
+    }
+    let cfg = Config::default();
+    let c = cycle(&cfg);
+    let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &cfg).expect("serve");
+    let mut args = expect_args();
+    args.push("--garbage");
+    let child = peer(live.local_addr(), &args);
+    let o = publish_until_done(&live, &c, child);
+    let stats = live.close();
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "peer failed:\n{out}\n{err}");
+    assert_eq!(
+        line(&out, "subprotocol,"),
+        "subprotocol,foxglove.websocket.v1"
+    );
+    assert_eq!(line(&out, "server,"), "server,morphoplan,");
+    // Every channel, with its id, encodings and schema; a JSON schema's title is its name.
+    let channels: Vec<&str> = out.lines().filter(|l| l.starts_with("channel,")).collect();
+    assert_eq!(channels.len(), LiveChannel::COUNT, "{out}");
+    for ch in LiveChannel::all() {
+        let d = ch.def();
+        let title = if d.schema_encoding == "jsonschema" {
+            d.schema_name
+        } else {
+            "-"
+        };
+        let want = format!(
+            "channel,{},{},{},{},{},{title}",
+            ch.id(),
+            d.topic,
+            d.message_encoding,
+            d.schema_name,
+            d.schema_encoding
+        );
+        assert!(channels.contains(&want.as_str()), "{want} not in\n{out}");
+    }
+    for (topic, schema) in [
+        ("/foxglove/scan", "foxglove.LaserScan"),
+        ("/foxglove/segments", "foxglove.SceneUpdate"),
+        ("/foxglove/footprint", "foxglove.SceneUpdate"),
+        ("/foxglove/plan", "foxglove.PosesInFrame"),
+        ("/foxglove/tf", "foxglove.FrameTransform"),
+        ("/morphoplan/status", "morphoplan.LinkStatus"),
+    ] {
+        assert!(
+            channels
+                .iter()
+                .any(|l| l.contains(&format!(",{topic},json,{schema},jsonschema,"))),
+            "{topic} {schema}: {out}"
+        );
+    }
+    // Each bad request was answered, and the connection went on.
+    let statuses: Vec<&str> = out.lines().filter(|l| l.starts_with("status,")).collect();
+    assert_eq!(statuses.len(), 4, "{out}");
+    assert!(statuses[0].contains("not a JSON object"), "{out}");
+    assert!(statuses[1].contains("no channel with id 9999"), "{out}");
+    assert!(statuses[2].starts_with("status,2,") && statuses[2].contains("binary"));
+    assert!(
+        statuses[3].contains("\"getParameters\" is not supported"),
+        "{out}"
+    );
+    // A message on each expected topic, decoded.
+    let rays = wall_scan().ranges_m.len();
+    let want = [
+        ("/foxglove/scan", format!("ranges {rays} frame lidar")),
+        ("/foxglove/segments", "entities 1".to_string()),
+        ("/foxglove/footprint", "entities 1".to_string()),
+        ("/foxglove/plan", "frame ned".to_string()),
+        (
+            "/morphoplan/status",
+            "phase Simulated source sim".to_string(),
+        ),
+    ];
+    for (topic, summary) in want {
+        let l = line(&out, &format!("message,{topic},"));
+        assert!(l.contains(&summary), "{l}: want {summary}");
+    }
+    assert_eq!(stats.served, 1);
+    assert_eq!(stats.clients, 0, "the client was not let go");
+}
+
+#[test]
+fn either_name_of_protocol_v1_is_answered_and_other_subprotocols_are_refused() {
+    if !have_peer() {
+        return;
+    }
+    let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &Config::default()).unwrap();
+    let addr = live.local_addr();
+    let sdk = peer(
+        addr,
+        &["--subprotocol", "foxglove.sdk.v1", "--seconds", "0.05"],
+    );
+    let o = sdk.wait_with_output().unwrap();
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert_eq!(line(&out, "subprotocol,"), "subprotocol,foxglove.sdk.v1");
+    let o = peer(addr, &["--subprotocol", "chat", "--seconds", "0.05"])
+        .wait_with_output()
+        .unwrap();
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(4), "{out}\n{err}");
+    assert_eq!(line(&out, "refused,"), "refused,400");
+    let stats = live.close();
+    assert_eq!(stats.served, 1, "{stats:?}");
+}
+
+#[test]
+fn bytes_that_are_not_a_websocket_handshake_close_only_that_connection() {
+    let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &Config::default()).unwrap();
+    let addr = live.local_addr();
+    for junk in [
+        &b"\x00\xff\x13\x37 not http at all\r\n\r\n"[..],
+        b"GET / HTTP/1.1\r\nHost: x\r\n\r\n",
+        b"GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+          Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n",
+    ] {
+        let mut s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        s.write_all(junk).unwrap();
+        let mut answer = Vec::new();
+        // The server answers (an HTTP error, or nothing) and closes: read_to_end returns.
+        let _ = s.read_to_end(&mut answer);
+        let head = String::from_utf8_lossy(&answer);
+        assert!(
+            !head.contains(" 101 "),
+            "a handshake without the subprotocol was accepted: {head}"
+        );
+    }
+    assert_eq!(live.close().served, 0);
+}
+
+/// Reads `child`'s stderr until a line with `ws://ADDR`, the live view's banner.
+fn banner_addr(child: &mut Child) -> SocketAddr {
+    let err = child.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(err).lines();
+    for _ in 0..200 {
+        let Some(Ok(l)) = lines.next() else { break };
+        if let Some((_, rest)) = l.split_once("live view: ws://") {
+            let addr = rest.split_whitespace().next().unwrap_or_default();
+            // Drain the rest so the command never blocks on a full pipe.
+            std::thread::spawn(move || lines.for_each(drop));
+            return addr.parse().expect("banner address");
+        }
+    }
+    let _ = child.kill();
+    panic!("no live-view banner on stderr");
+}
+
+fn morphoplan(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_morphoplan"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("morphoplan")
+}
+
+fn stop(mut child: Child) {
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+#[test]
+fn sim_realtime_foxglove_serves_the_flight() {
+    if !have_peer() {
+        return;
+    }
+    let mut sim = morphoplan(&["sim", "--realtime", "--foxglove", "127.0.0.1:0"]);
+    let addr = banner_addr(&mut sim);
+    let o = peer(addr, &expect_args()).wait_with_output().unwrap();
+    stop(sim);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(line(&out, "message,/morphoplan/status,").contains("source sim"));
+    assert!(line(&out, "message,/foxglove/scan,").contains("frame lidar"));
+}
+
+#[test]
+fn run_foxglove_serves_the_link_status() {
+    if !have_peer() {
+        return;
+    }
+    // No autopilot: the daemon follows nobody and plans nothing, but its status is served.
+    let mut run = morphoplan(&[
+        "run",
+        "--lidar",
+        "csv:tests/data/scan_wall.csv",
+        "--mavlink",
+        "udpin:127.0.0.1:0",
+        "--foxglove",
+        "127.0.0.1:0",
+        "--duration",
+        "60",
+    ]);
+    let addr = banner_addr(&mut run);
+    let o = peer(addr, &["--expect", "/morphoplan/status"])
+        .wait_with_output()
+        .unwrap();
+    stop(run);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let l = line(&out, "message,/morphoplan/status,");
+    assert!(l.contains("source run"), "{l}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("channel,")).count(),
+        LiveChannel::COUNT
+    );
+}
+
+#[test]
+fn foxglove_needs_realtime() {
+    let o = Command::new(env!("CARGO_BIN_EXE_morphoplan"))
+        .args(["sim", "--foxglove", "127.0.0.1:0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--realtime"));
+}
