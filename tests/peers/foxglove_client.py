@@ -5,7 +5,8 @@
 [--seconds S] [--timeout S]` connects offering the subprotocols (default
 `foxglove.websocket.v1`), reads `serverInfo` and `advertise`, subscribes to every channel
 (subscription id = 100 + channel id), and reads Message Data frames until each `--expect`
-topic has had a message (or, with `--seconds`, for that long). It prints
+topic has had a message (or, with `--seconds`, for that long or until the server closes).
+It prints
 
     subprotocol,NAME
     server,NAME,CAPABILITIES
@@ -29,7 +30,7 @@ import sys
 import time
 
 try:
-    from websockets.exceptions import InvalidStatus
+    from websockets.exceptions import ConnectionClosed, InvalidStatus
     from websockets.sync.client import connect
 except ImportError:
     print("websockets not installed", file=sys.stderr)
@@ -126,7 +127,7 @@ def main():
         while (missing or a.seconds) and time.monotonic() < end:
             try:
                 msg = ws.recv(timeout=max(end - time.monotonic(), 0.001))
-            except TimeoutError:
+            except (TimeoutError, ConnectionClosed):
                 break
             if isinstance(msg, str):
                 m = json.loads(msg)
