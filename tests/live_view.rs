@@ -347,6 +347,23 @@ fn run_foxglove_serves_the_link_status() {
 }
 
 #[test]
+fn a_port_in_use_is_an_error_before_the_flight() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = taken.local_addr().unwrap().to_string();
+    let o = Command::new(env!("CARGO_BIN_EXE_morphoplan"))
+        .args(["sim", "--realtime", "--foxglove", &addr])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("serving the live view on {addr}")),
+        "{err}"
+    );
+    assert!(!err.contains("flying"), "flew anyway: {err}");
+}
+
+#[test]
 fn foxglove_needs_realtime() {
     let o = Command::new(env!("CARGO_BIN_EXE_morphoplan"))
         .args(["sim", "--foxglove", "127.0.0.1:0"])
@@ -354,4 +371,46 @@ fn foxglove_needs_realtime() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--realtime"));
+}
+
+/// Every topic a panel of docs/foxglove-layout.json reads (3D topics, message paths).
+fn layout_topics(v: &serde_json::Value, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                if k.starts_with('/') {
+                    out.push(k.clone());
+                }
+                let path = x.as_str().filter(|_| k == "value" || k == "topicPath");
+                if let Some(path) = path {
+                    // A message path: the topic, then `.field…`.
+                    out.push(path.split('.').next().unwrap_or(path).to_string());
+                }
+                layout_topics(x, out);
+            }
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| layout_topics(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn the_layout_shows_the_scene_and_the_status_and_only_served_topics() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/foxglove-layout.json");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut topics = Vec::new();
+    layout_topics(&v["configById"], &mut topics);
+    let served: Vec<&str> = LiveChannel::all().map(|c| c.def().topic).collect();
+    for t in &topics {
+        assert!(served.contains(&t.as_str()), "{t} is not served");
+    }
+    let panel = &v["configById"]["3D!morphoplan"]["topics"];
+    for t in EXPECTED.iter().filter(|t| t.starts_with("/foxglove/")) {
+        assert_eq!(panel[*t]["visible"], true, "{t} not in the 3D panel");
+    }
+    assert_eq!(
+        v["configById"]["RawMessages!status"]["topicPath"],
+        "/morphoplan/status"
+    );
 }

@@ -198,6 +198,7 @@ pub struct Outputs<'a> {
 pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<bool> {
     let (json, png) = (out.json, out.png);
     let world = load_world(path)?;
+    let live = start_live(out.foxglove, &args.effective())?;
     let mut rec = match out.record {
         Some(p) => Some(FlightRecorder::create(p, &args.effective(), &world)?),
         None => None,
@@ -206,7 +207,6 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
         "flying {} ({:.0} s limit): {}",
         world.name, world.duration_s, world.description
     );
-    let live = start_live(out.foxglove, &args.effective())?;
     let (res, timeline) = fly(&world, args, rec.as_mut(), live.as_ref());
     println!("{}", summary(&res.metrics));
     if let Some(l) = live {

@@ -119,26 +119,7 @@ impl LiveView {
         let (b, s) = (bus.clone(), Arc::clone(&shared));
         let thread = std::thread::Builder::new()
             .name("live-server".into())
-            .spawn(move || {
-                let rt = tokio::runtime::Builder::new_current_thread()
-                    .enable_all()
-                    .build();
-                let rt = match rt {
-                    Ok(rt) => rt,
-                    Err(e) => return drop(ready_tx.send(Err(e))),
-                };
-                rt.block_on(async move {
-                    let listener = match TcpListener::bind(addr).await {
-                        Ok(l) => l,
-                        Err(e) => return drop(ready_tx.send(Err(e))),
-                    };
-                    let _ = ready_tx.send(listener.local_addr());
-                    tokio::select! {
-                        _ = accept_loop(listener, b, s) => {}
-                        _ = stop_rx => {}
-                    }
-                });
-            })?;
+            .spawn(move || side_runtime(addr, b, s, &ready_tx, stop_rx))?;
         let ready = ready_rx
             .recv()
             .unwrap_or_else(|_| Err(io::Error::other("the live-view thread ended")));
@@ -253,6 +234,41 @@ impl Drop for LiveView {
     fn drop(&mut self) {
         self.stop();
     }
+}
+
+/// The side thread's body: a current-thread runtime serving until `stop`; where it listens
+/// (or why it cannot) goes to `ready`.
+fn side_runtime(
+    addr: SocketAddr,
+    bus: Bus,
+    shared: Arc<Shared>,
+    ready: &mpsc::Sender<io::Result<SocketAddr>>,
+    stop: oneshot::Receiver<()>,
+) {
+    let rt = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            let _ = ready.send(Err(e));
+            return;
+        }
+    };
+    rt.block_on(async move {
+        let listener = match TcpListener::bind(addr).await {
+            Ok(l) => l,
+            Err(e) => {
+                let _ = ready.send(Err(e));
+                return;
+            }
+        };
+        let _ = ready.send(listener.local_addr());
+        tokio::select! {
+            _ = accept_loop(listener, bus, shared) => {}
+            _ = stop => {}
+        }
+    });
 }
 
 /// Encodes one item and puts its messages on the bus (no receiver: nobody listens).
