@@ -1,7 +1,8 @@
 //! One planner cycle, the same under `sim`, `sitl`, `run` and the recorder: a scan (body
-//! frame) at a vehicle state → `SegmentExtractor::extract` (the paper's Algorithm 1) →
-//! `Planner::step` → the setpoint the follower gets. Pure and synchronous: the clock for the
-//! solver's budget is an argument, and nothing here reads a socket, a file or the time.
+//! frame) at a vehicle state → [`Perception`]: `SegmentExtractor::extract` (the paper's
+//! Algorithm 1) and the recent segments the scan misses → `Planner::step` → the setpoint
+//! the follower gets. Pure and synchronous: the clock for the solver's budget is an
+//! argument, and nothing here reads a socket, a file or the time.
 //!
 //! Who may import what: `pipeline` uses `config`, `model`, `perception`, `mpc` and the
 //! setpoint type of `link::setpoint`; `sim` and `daemon` use `pipeline`; `pipeline` uses
@@ -11,7 +12,7 @@ use crate::config::Config;
 use crate::link::setpoint::Setpoint;
 use crate::model::{ix, State};
 use crate::mpc::{Clock, Planner, PlannerError, PlannerInput, PlannerOutput};
-use crate::perception::{Scan, ScanPose, Segment, SegmentExtractor};
+use crate::perception::{Perception, Scan, ScanPose, Segment};
 
 /// The planner rate, Hz (one cycle per 100 ms, the paper's MPC rate).
 pub const PLANNER_RATE_HZ: f64 = 10.0;
@@ -36,7 +37,7 @@ pub struct Cycle {
 /// Perception and planning: runs on the caller's thread (`sim`, `sitl`) or a worker (`run`).
 pub struct PlanStage {
     planner: Planner,
-    extractor: SegmentExtractor,
+    perception: Perception,
     /// Reference waypoints [north, east, altitude]; None: hold where the vehicle first is.
     waypoints: Option<Vec<[f64; 3]>>,
     /// Whether the waypoints were given (else they are the hold point, see [`Self::rehome`]).
@@ -48,7 +49,7 @@ impl PlanStage {
     pub fn new(cfg: &Config, planner_cfg: &Config, waypoints: Option<Vec<[f64; 3]>>) -> Self {
         Self {
             planner: Planner::new(planner_cfg),
-            extractor: SegmentExtractor::new(&cfg.perception, &cfg.lidar),
+            perception: Perception::new(&cfg.perception, &cfg.lidar),
             given: waypoints.is_some(),
             waypoints,
         }
@@ -59,6 +60,7 @@ impl PlanStage {
     /// vehicle holds where it is now (it must not fly back to where it was first seen).
     pub fn rehome(&mut self, x: &State) {
         self.planner.reset();
+        self.perception.clear();
         if !self.given {
             self.waypoints = Some(vec![[x[ix::PN], x[ix::PE], -x[ix::PD]]]);
         }
@@ -79,7 +81,7 @@ impl PlanStage {
             p_ned_m: [x[ix::PN], x[ix::PE], x[ix::PD]],
             euler_rad: [x[ix::ROLL], x[ix::PITCH], x[ix::YAW]],
         };
-        let segments = self.extractor.extract(scan, &pose).to_vec();
+        let segments = self.perception.segments(scan, &pose, t_s);
         let output = self.planner.step(&PlannerInput {
             state: x,
             segments: &segments,

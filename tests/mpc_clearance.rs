@@ -6,7 +6,7 @@
 use morphoplan::config::Config;
 use morphoplan::model::footprint::rotor_positions_body_m;
 use morphoplan::model::{hover_state, ix, State, VehicleParams};
-use morphoplan::mpc::{Clock, Planner, PlannerInput, PlannerOutput};
+use morphoplan::mpc::{Clock, PlanStatus, Planner, PlannerInput, PlannerOutput};
 use morphoplan::perception::Segment;
 
 struct StillClock;
@@ -205,4 +205,54 @@ fn a_start_inside_the_margin_is_feasible_and_the_plan_moves_away() {
         last >= required(&cfg) - 1e-3,
         "ends {last:.4} m from the wall"
     );
+}
+
+#[test]
+fn a_wall_seen_late_at_speed_flies_the_plan_that_stops_short_not_the_blind_braking_plan() {
+    // GIVEN the vehicle at 1.5 m/s north and a wall across its way, first seen 0.6 m ahead:
+    // the braking plan (1 m/s²) needs 1.1 m to stop, so it runs into the wall; no plan can
+    // keep the margin, and none may go deeper into it than the start (0 m allowed)
+    let mut cfg = config(true);
+    cfg.mpc.acceptable_clearance_violation_m = 0.0;
+    cfg.safety.brake_decel_mps2 = 1.0;
+    let wall_n = 0.6;
+    let segs = [seg([wall_n, -3.0], [wall_n, 3.0])];
+    let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[ix::VN] = 1.5;
+    let front = |x: &State| {
+        let prm = VehicleParams::default();
+        rotor_positions_body_m(&prm, x[ix::ALPHA])
+            .iter()
+            .map(|b| x[ix::PN] + x[ix::YAW].cos() * b[0] - x[ix::YAW].sin() * b[1])
+            .fold(f64::NEG_INFINITY, f64::max)
+            + prm.prop_radius_m
+    };
+    assert!(front(&x0) < wall_n, "starts clear of the wall");
+    let mut p = Planner::new(&cfg);
+    for cycle in 0..2 {
+        let out = step(&mut p, x0, &segs, &wps, 0.1 * cycle as f64);
+        // THEN the solve's own iterate is flown, as the one least deep in the margin
+        assert!(
+            matches!(out.status, PlanStatus::LeastDeep { .. }),
+            "cycle {cycle}: {:?}",
+            out.status
+        );
+        // AND no prop disc of it reaches the wall (the braking plan's would, by half a metre)
+        let reach = out
+            .plan
+            .x
+            .iter()
+            .map(front)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            reach < wall_n,
+            "cycle {cycle}: props reach north {reach:.3}"
+        );
+        // AND it stops: the last node is nearly at rest
+        // AND it brakes harder than the braking plan: slower at 0.3 s than 1.5 − 0.3·1 m/s
+        let v = out.plan.x[3][ix::VN];
+        assert!(v < 0.8, "cycle {cycle}: {v:.2} m/s at 0.3 s");
+        x0 = out.plan.x[1];
+    }
 }

@@ -387,6 +387,9 @@ pub struct PerceptionConfig {
     /// … counting only returns whose range is within this of its own (same surface), m.
     /// Default 0.1; > 0.
     pub smooth_jump_m: f64,
+    /// Segments a scan does not show are still planned with this long after they were last
+    /// seen, unless the scan saw through them, s (0: each scan alone). Default 0.3; [0, 2].
+    pub memory_s: f64,
 }
 
 impl Default for PerceptionConfig {
@@ -405,6 +408,7 @@ impl Default for PerceptionConfig {
             max_segments: 64,
             smooth_arc_m: 0.03,
             smooth_jump_m: 0.1,
+            memory_s: 0.3,
         }
     }
 }
@@ -434,6 +438,7 @@ impl PerceptionConfig {
         c.non_negative("merge_distance_m", self.merge_distance_m);
         c.within("smooth_arc_m", self.smooth_arc_m, 0.0, 0.5);
         c.positive("smooth_jump_m", self.smooth_jump_m);
+        c.within("memory_s", self.memory_s, 0.0, 2.0);
         c.within_int("max_segments", self.max_segments as u64, 1, 1024);
     }
 }

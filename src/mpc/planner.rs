@@ -46,6 +46,12 @@ pub enum PlanStatus {
     Fallback {
         reason: String,
     },
+    /// No plan keeps the clearance margin: the previous plan and the braking plan both run
+    /// deeper into it than this cycle's own (dynamically consistent) iterate, which the
+    /// constrained solve drove as far out as it could; that iterate is flown.
+    LeastDeep {
+        reason: String,
+    },
 }
 
 impl PlanStatus {
@@ -278,17 +284,17 @@ impl Planner {
             (SqpStatus::MaxIterations, true) => PlanStatus::MaxIterations,
             (SqpStatus::TimeBudget, true) => PlanStatus::TimeBudget,
             (SqpStatus::QpFailed(e), _) => {
-                self.fail(warm, &input.state, input.time_s, e.to_string())
+                self.fail(warm, &input.state, input.time_s, e.to_string(), false)
             }
-            (s, _) => self.fail(
-                warm,
-                &input.state,
-                input.time_s,
-                format!(
+            (s, _) => {
+                let consistent =
+                    finite && rep.feasibility <= self.sqp.settings.acceptable_feasibility_tol;
+                let why = format!(
                     "{s:?} with dynamics defect {:.2e}, {:.3} m inside the clearance margin",
                     rep.feasibility, rep.clearance_slack_m
-                ),
-            ),
+                );
+                self.fail(warm, &input.state, input.time_s, why, consistent)
+            }
         };
         if status.is_success() {
             self.failures = 0;
@@ -423,7 +429,16 @@ impl Planner {
     }
 
     /// A failed cycle: fly the shifted previous plan, or brake and hold after K failures.
-    fn fail(&mut self, warm: bool, x0: &State, t_s: f64, error: String) -> PlanStatus {
+    /// `consistent`: this cycle's iterate has an acceptable dynamics defect, so it may be
+    /// flown when every other plan goes deeper into the clearance margin.
+    fn fail(
+        &mut self,
+        warm: bool,
+        x0: &State,
+        t_s: f64,
+        error: String,
+        consistent: bool,
+    ) -> PlanStatus {
         self.failed_qp = Some(self.sqp.qp.data());
         self.failures += 1;
         // The previous plan is flown again only while the part of it that can still be flown
@@ -439,7 +454,35 @@ impl Planner {
             self.u.copy_from_slice(&self.prev_u);
             return PlanStatus::QpFailed { error };
         }
+        // The braking plan knows nothing of obstacles: where it runs into the margin (an
+        // obstacle seen late, at speed) and this cycle's iterate, which the constrained solve
+        // pushed out as far as it could, runs less deep, the iterate is flown instead. Both
+        // are judged over the whole horizon: the braking plan's depth is where it stops.
+        // Measured: with 3 cm range noise a pillar that reappeared 1 m ahead at 1.5 m/s had
+        // the braking plan fly 0.2 m into it while the iterate ran 0.02 m into the pillar.
+        let iterate_depth = if consistent {
+            self.ocp.clearance_slack_m(&self.x)
+        } else {
+            f64::INFINITY
+        };
+        self.nominal_x.copy_from_slice(&self.x);
+        self.nominal_u.copy_from_slice(&self.u);
         self.fly_hold(x0, t_s);
+        let brake_depth = self.ocp.clearance_slack_m(&self.x);
+        if brake_depth > 0.0 && iterate_depth < brake_depth {
+            self.x.copy_from_slice(&self.nominal_x);
+            self.u.copy_from_slice(&self.nominal_u);
+            // Braking starts afresh from wherever this plan leads; the iterate warm-starts
+            // the next cycle.
+            self.hold_since_s = None;
+            self.carry = false;
+            return PlanStatus::LeastDeep {
+                reason: format!(
+                    "the braking plan runs {brake_depth:.3} m into the clearance margin, \
+                     this plan {iterate_depth:.3} m; {error}"
+                ),
+            };
+        }
         // The braking plan is not dynamically consistent: warm-starting from it would hand
         // the SQP large defects, so the next cycle carries on from the unfinished iterate, or
         // else starts cold.

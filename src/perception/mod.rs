@@ -10,6 +10,7 @@ pub mod extractor;
 pub mod filter;
 pub mod fit;
 pub mod frames;
+pub mod memory;
 pub mod moments;
 pub mod scan_csv;
 pub mod segments;
@@ -18,5 +19,6 @@ mod types;
 
 pub use extractor::SegmentExtractor;
 pub use frames::{sensor_to_body_bearing_rad, BodyToWorld, ScanPose};
+pub use memory::{Perception, SegmentMemory};
 pub use scan_csv::{parse_scan_csv, parse_scans_csv, read_scan_csv, read_scans_csv, ScanCsvError};
 pub use types::{Scan, Segment};

@@ -54,10 +54,13 @@ pub fn smooth_ranges(
             for step in 1..n {
                 let j = (i as isize + dir * step as isize).rem_euclid(n as isize) as usize;
                 let gap = (points[j].bearing_rad - b0).abs();
-                if j == i || gap.min(TAU - gap) > half_rad || (ranges[j] - r0).abs() > p.jump_m {
+                if j == i || gap.min(TAU - gap) > half_rad {
                     break;
                 }
-                out.push(ranges[j]);
+                // Another surface (or an outlier): skipped, the walk goes on.
+                if (ranges[j] - r0).abs() <= p.jump_m {
+                    out.push(ranges[j]);
+                }
             }
         };
         side(1, window);

@@ -48,6 +48,7 @@ pub fn status_name(s: &PlanStatus) -> String {
         PlanStatus::TimeBudget => "TimeBudget".into(),
         PlanStatus::QpFailed { error } => format!("QpFailed: {error}"),
         PlanStatus::Fallback { reason } => format!("Fallback: {reason}"),
+        PlanStatus::LeastDeep { reason } => format!("LeastDeep: {reason}"),
     }
 }
 

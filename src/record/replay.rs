@@ -13,7 +13,7 @@ use super::types::PlanRecord;
 use crate::config::Config;
 use crate::model::ix;
 use crate::mpc::{Clock, Planner, PlannerInput, PlannerOutput};
-use crate::perception::{ScanPose, Segment, SegmentExtractor};
+use crate::perception::{Perception, ScanPose, Segment};
 use crate::sim::metrics::percentile;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -104,11 +104,11 @@ pub fn replay(
         planner_cfg.mpc.time_budget_ms = f64::INFINITY;
     }
     let mut planner = Planner::new(&planner_cfg);
-    let mut extractor = SegmentExtractor::new(&cfg.perception, &cfg.lidar);
+    let mut perception = Perception::new(&cfg.perception, &cfg.lidar);
     let cycles: Vec<CycleReport> = log
         .cycles
         .iter()
-        .map(|c| replay_cycle(c, &mut extractor, &mut planner, waypoints_m, clock))
+        .map(|c| replay_cycle(c, &mut perception, &mut planner, waypoints_m, clock))
         .collect();
     let mut notes = log.notes.clone();
     if log.truncated {
@@ -129,7 +129,7 @@ pub fn replay(
 
 fn replay_cycle(
     c: &LoggedCycle,
-    extractor: &mut SegmentExtractor,
+    perception: &mut Perception,
     planner: &mut Planner,
     waypoints_m: &[[f64; 3]],
     clock: &dyn Clock,
@@ -139,7 +139,7 @@ fn replay_cycle(
         p_ned_m: c.state.position_ned_m,
         euler_rad: c.state.euler_rad,
     };
-    let segs = extractor.extract(&c.scan, &pose).to_vec();
+    let segs = perception.segments(&c.scan, &pose, c.state.t_s);
     let out = planner.step(&PlannerInput {
         state,
         segments: &segs,
