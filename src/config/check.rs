@@ -1,5 +1,7 @@
 //! Range checks for config values: each failure names the key path and what is allowed.
 
+use super::keys::{KeyValue, Range};
+
 /// One out-of-range value: `vehicle.mass_kg = -1.8: must be > 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
@@ -36,39 +38,14 @@ impl<'a> Checker<'a> {
         });
     }
 
-    /// `v` must be finite and strictly positive.
-    pub fn positive(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            self.push(key, v.to_string(), "must be > 0".into());
+    /// `v` must lie in `range` (the key's line of its section table).
+    pub(super) fn check<V: KeyValue>(&mut self, key: &str, v: &V, range: &Range) {
+        if let Some((value, rule)) = v.outside(range) {
+            self.push(key, value, rule);
         }
     }
 
-    /// `v` must be finite and ≥ 0.
-    pub fn non_negative(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            self.push(key, v.to_string(), "must be >= 0".into());
-        }
-    }
-
-    /// `v` must lie in the closed interval [lo, hi].
-    pub fn within(&mut self, key: &str, v: f64, lo: f64, hi: f64) {
-        if !(v.is_finite() && v >= lo && v <= hi) {
-            self.push(key, v.to_string(), format!("must be in [{lo}, {hi}]"));
-        }
-    }
-
-    /// An integer in the closed interval [lo, hi].
-    pub fn within_int(&mut self, key: &str, v: u64, lo: u64, hi: u64) {
-        if v < lo || v > hi {
-            self.push(
-                key,
-                v.to_string(),
-                format!("must be an integer in [{lo}, {hi}]"),
-            );
-        }
-    }
-
-    /// Any rule the simple forms above cannot express.
+    /// A rule a key's own range cannot express: one relating two keys, or a multiple.
     pub fn rule(&mut self, ok: bool, key: &str, value: impl std::fmt::Display, rule: &str) {
         if !ok {
             self.push(key, value.to_string(), rule.into());
@@ -153,7 +130,8 @@ mod tests {
     #[test]
     fn checker_reports_path_value_and_rule() {
         let mut v = Vec::new();
-        Checker::new("vehicle", &mut v).positive("mass_kg", -1.8);
+        let positive: Range = range!(value(x > 0));
+        Checker::new("vehicle", &mut v).check("mass_kg", &-1.8, &positive);
         assert_eq!(v[0].to_string(), "vehicle.mass_kg = -1.8: must be > 0");
     }
 }

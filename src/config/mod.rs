@@ -1,15 +1,22 @@
 //! Typed, validated configuration (`config/default.toml` documents every key).
 //!
-//! Every key carries its unit in its name. Unknown keys and wrong types are rejected by serde
-//! (`deny_unknown_fields`), out-of-range values by [`Config::validate`]; every error names the
-//! file, the dotted key path and what is allowed. A missing key takes its default, so a user file
-//! only needs the keys it changes.
+//! Every key carries its unit in its name. Each is written once, as one line of its section's
+//! table (`planning.rs`, `systems.rs`; the forms in `keys.rs`): doc, type, default and range.
+//! Unknown keys and wrong types are rejected by serde (`deny_unknown_fields`), out-of-range
+//! values by [`Config::validate`]; every error names the file, the dotted key path and what is
+//! allowed. A missing key takes its default, so a user file only needs the keys it changes.
 
+#[macro_use]
+mod keys;
 pub(crate) mod check;
-mod sections;
+#[cfg(test)]
+mod default_file_tests;
+mod planning;
+mod systems;
 
 pub use check::Violation;
-pub use sections::*;
+pub use planning::{CostConfig, MpcConfig, PerceptionConfig, ReferenceConfig, VehicleConfig};
+pub use systems::{LidarConfig, LinkConfig, LogConfig, SafetyConfig, ScanMode, SimConfig};
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -18,15 +25,25 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// `[vehicle]`: mass, geometry, inertia and actuator bounds of the MorphoCopter.
     pub vehicle: VehicleConfig,
+    /// `[mpc]`: horizon, SQP and QP settings, clearance constraints.
     pub mpc: MpcConfig,
+    /// `[cost]`: tracking weights and the obstacle cost.
     pub cost: CostConfig,
+    /// `[perception]`: scan filtering, clustering, line fitting and merging.
     pub perception: PerceptionConfig,
+    /// `[reference]`: travel speeds, the yaw and joint references.
     pub reference: ReferenceConfig,
+    /// `[lidar]`: the sensor, its mount, the serial line and revolution integrity.
     pub lidar: LidarConfig,
+    /// `[link]`: the setpoint stream and the offboard session with the autopilot.
     pub link: LinkConfig,
+    /// `[sim]`: the simulated sensor, plant, follower and disturbances.
     pub sim: SimConfig,
+    /// `[safety]`: fallback plans, clearance margin, scan timeout.
     pub safety: SafetyConfig,
+    /// `[log]`: the `tracing` filter.
     pub log: LogConfig,
 }
 
@@ -37,22 +54,32 @@ pub enum ConfigError {
     /// print the chain do not repeat it).
     #[error("{file}: cannot read: {error}")]
     Io {
+        /// The file that could not be read.
         file: PathBuf,
+        /// What the OS said.
         error: std::io::Error,
     },
     /// Malformed TOML, an unknown key or a wrong type; `line`/`col` are 1-based.
     #[error("{file}:{line}:{col}: {key_prefix}{message}")]
     Parse {
+        /// The file being parsed.
         file: PathBuf,
+        /// 1-based line of the error.
         line: usize,
+        /// 1-based column of the error.
         col: usize,
+        /// The dotted key path followed by ": " (`mpc.horizon: `), or empty when unknown.
         key_prefix: String,
+        /// The TOML parser's message.
         message: String,
     },
     /// Values parsed but out of range; every violation is listed.
     #[error("{file}: {}", list(violations))]
     Invalid {
+        /// The file that was checked.
         file: PathBuf,
+        /// Every value out of its range: section by section, each key in table order, then
+        /// the section's cross-key rules.
         violations: Vec<Violation>,
     },
 }
@@ -179,6 +206,31 @@ mod tests {
         assert!(
             e.contains("vehicle.thrust_min_n = 9: must be < vehicle.thrust_max_n"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn table_ranges_name_their_rule() {
+        let e = |toml: &str| {
+            Config::from_toml_str(toml, Path::new("f.toml"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            e("[mpc]\ndt_s = 0.0\n"),
+            "f.toml: mpc.dt_s = 0: must be in (0, 1]"
+        );
+        assert_eq!(
+            e("[sim]\nfollower_kp = [1.0, -1.0, 1.0]\n"),
+            "f.toml: sim.follower_kp = [1.0, -1.0, 1.0]: each component must be > 0"
+        );
+        assert_eq!(
+            e("[sim]\nplant_rate_hz = 505.0\n"),
+            "f.toml: sim.plant_rate_hz = 505: must be a multiple of the planner rate, 10 Hz"
+        );
+        assert_eq!(
+            e("[log]\nlevel = \" \"\n"),
+            "f.toml: log.level = \" \": must not be empty"
         );
     }
 
