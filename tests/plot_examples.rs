@@ -22,7 +22,7 @@ fn closest(p: [f64; 2], (a, b): ([f64; 2], [f64; 2])) -> [f64; 2] {
     [a[0] + t * d[0], a[1] + t * d[1]]
 }
 
-/// The paper's obstacle cost (Eq. obstacle cost) for two segments: J_o = W_o (1 − (μ² − 1)²) exp(1 − d*²/d0²), W_o = 1/e,
+/// The paper's obstacle cost (Eq. 11) for two segments: J_o = W_o (1 − (μ² − 1)²) exp(1 − d*²/d0²), W_o = 1/e,
 /// d0 = 0.6 m; with `reduction` false μ ≡ 1 (the standard repulsive cost).
 fn obstacle_cost(p: [f64; 2], reduction: bool) -> f64 {
     let q = WALLS.map(|s| closest(p, s));

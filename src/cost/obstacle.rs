@@ -1,4 +1,4 @@
-//! The obstacle cost with the cost reduction factor (paper Eq. obstacle cost, Algorithm 2;
+//! The obstacle cost with the cost reduction factor (paper Eq. 11, Algorithm 2;
 //! docs/ARCHITECTURE.md §4).
 //!
 //! J_o(p) = W_o · (1 − (μ² − 1)²) · exp(1 − d*²/d0²) = W_o · μ²(2 − μ²) · exp(1 − d*²/d0²)

@@ -1,4 +1,4 @@
-//! Tracking and control weights (paper Eq. traj cost, Eq. control cost, Eq. W^{px,py};
+//! Tracking and control weights (paper Eq. 9 and 10, the per-stage rotation of Eq. 15;
 //! Table II).
 
 use crate::config::CostConfig;

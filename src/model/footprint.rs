@@ -2,7 +2,7 @@
 
 use super::params::VehicleParams;
 
-/// Rotor centres in the body frame (x forward, y right), m, in the order u1..u4 (§4):
+/// Rotor centres in the body frame (x forward, y right), m, in the order u1..u4 of the input (docs/ARCHITECTURE.md §3):
 /// u1 (+l c, +l s), u2 (−l c, −l s), u3 (+l c, −l s), u4 (−l c, +l s).
 pub fn rotor_positions_body_m(prm: &VehicleParams, alpha_rad: f64) -> [[f64; 2]; 4] {
     let (s, c) = VehicleParams::arm_sc(alpha_rad);

@@ -59,7 +59,8 @@ impl VehicleParams {
         self.mass_kg * self.gravity_mps2 / (4.0 * self.rotor_tilt_rad.cos())
     }
 
-    /// (s, c) = (sin(π/4 − α/2), cos(π/4 − α/2)): the arm's half-angle terms of §4.
+    /// (s, c) = (sin(π/4 − α/2), cos(π/4 − α/2)): the arm's half-angle terms of the α-dependent inertia
+    /// and torque arms (Eq. 6, docs/ARCHITECTURE.md §4).
     pub fn arm_sc(alpha_rad: f64) -> (f64, f64) {
         let a = std::f64::consts::FRAC_PI_4 - 0.5 * alpha_rad;
         (a.sin(), a.cos())

@@ -1,7 +1,7 @@
 //! Footprint clearance constraints: every prop disc of the planned footprint keeps
 //! `prop radius + margin` from the obstacle segments the LiDAR has seen.
 //!
-//! The paper's obstacle cost J_o (Eq. obstacle cost) is a penalty only: the tracking terms can
+//! The paper's obstacle cost J_o (Eq. 11) is a penalty only: the tracking terms can
 //! pull a plan through a pillar. These rows make collision-freedom of the plan a constraint.
 //! For stage k = 1 … N and prop disc i with centre c_i(x_k) = p + R(ψ)·b_i(α) (b_i the rotor
 //! position in the body frame, [`crate::model::footprint::rotor_positions_body_m`]), and each of

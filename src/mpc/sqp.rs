@@ -1,5 +1,5 @@
-//! Gauss–Newton SQP over the multiple-shooting OCP (paper Section III-B/F; the method is in
-//! docs/ARCHITECTURE.md).
+//! Gauss–Newton SQP over the multiple-shooting OCP (paper Section III-B/F;
+//! docs/ARCHITECTURE.md §4, "The OCP and the SQP").
 //!
 //! Each iteration: (1) linearize the dynamics (exact RK4 Jacobians), the cost (Gauss–Newton
 //! for the least-squares terms, clipped exact obstacle Hessian, Levenberg–Marquardt term) and

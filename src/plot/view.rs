@@ -1,6 +1,6 @@
 //! World regions of a top view of the NED world.
 //!
-//! World points are `[north, east]` in metres (docs/ARCHITECTURE.md, frames). The top view is
+//! World points are `[north, east]` in metres (docs/ARCHITECTURE.md §3). The top view is
 //! the usual map of a NED world seen from above: **north is up** on the picture and **east is
 //! right**, with one scale for both axes (equal aspect), so yaw 0 (north) points up and a
 //! positive (clockwise from above) yaw turns towards the right.

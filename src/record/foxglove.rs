@@ -4,7 +4,7 @@
 //! `foxglove.SceneUpdate`. Field names and meanings follow Foxglove's published schema
 //! reference; the JSON Schema texts that describe them are in [`super::foxglove_schema`].
 //!
-//! Frames (docs/ARCHITECTURE.md, frames): `map` is the z-up display root (x east, y north,
+//! Frames (docs/ARCHITECTURE.md §3): `map` is the z-up display root (x east, y north,
 //! z up, as ROS's REP 103 map frame), `ned` the world frame (x north, y east, z down), `body`
 //! the vehicle's configuration frame (FRD) and `lidar` the sensor in ROS convention (x
 //! forward, y left, z up: bearings counter-clockwise), so the same scan is right in Foxglove

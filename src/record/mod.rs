@@ -1,4 +1,4 @@
-//! Flight records: one MCAP file per run (docs/ARCHITECTURE.md), written by the daemon and
+//! Flight records: one MCAP file per run (docs/ARCHITECTURE.md §6), written by the daemon and
 //! the simulator on the `mcap` crate, read by `replay` and the `replay:` LiDAR source.
 //!
 //! Exact-replay channels: `/morphoplan/scan` (the revolution as the planner saw it: body

@@ -1,4 +1,4 @@
-//! The yaw reference: the travel axis of the previous plan (paper Eq. yaw reference, made
+//! The yaw reference: the travel axis of the previous plan (paper Eq. 12, made
 //! robust as measured in closed loop; docs/ARCHITECTURE.md §4).
 
 use std::f64::consts::{PI, TAU};

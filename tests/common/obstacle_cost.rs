@@ -1,4 +1,4 @@
-//! An independent obstacle cost J_o (the paper's Eq. obstacle cost with the cost reduction
+//! An independent obstacle cost J_o (the paper's Eq. 11 with the cost reduction
 //! factor of Algorithm 2), written from the formulas with the projections spelled out, to
 //! check the crate's `ObstacleCost` and what the CLI prints. Included with
 //! `#[path = "common/obstacle_cost.rs"] mod obstacle_cost;`.
