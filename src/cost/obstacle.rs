@@ -10,7 +10,7 @@
 //! with A = v1·Δ_i and B = v2·Δ_i, s_i = |A + B| / (|A| + |B|) — no square root.
 //!
 //! The search over segments runs in plain f64; only the active pieces (the nearest segment and
-//! the one that sets μ) are re-evaluated with [`Jet`] for the exact gradient and Hessian of the
+//! the one that sets μ) are re-evaluated with `Jet` for the exact gradient and Hessian of the
 //! piecewise-smooth cost. The Hessian handed to the QP is that exact 2×2 matrix with its
 //! eigenvalues clipped at zero. It is never a square-root residual √(2 J_o): √J_o ∝ |μ| has a
 //! kink on the passage centre line, and Gauss–Newton on it stalls (docs/ARCHITECTURE.md §4).
@@ -47,7 +47,9 @@ impl From<&CostConfig> for ObstacleParams {
 /// J_o at one position with its derivatives with respect to (north, east).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObstacleEval {
+    /// J_o.
     pub value: f64,
+    /// ∂J_o/∂(north, east).
     pub grad: [f64; 2],
     /// The exact Hessian [[xx, xy], [xy, yy]] with eigenvalues clipped at 0 (PSD).
     pub hess_psd: [[f64; 2]; 2],
@@ -83,6 +85,7 @@ pub struct ObstacleCost {
 }
 
 impl ObstacleCost {
+    /// The cost with `params`; buffers for 64 segments to start.
     pub fn new(params: ObstacleParams) -> Self {
         Self {
             params,
@@ -91,6 +94,7 @@ impl ObstacleCost {
         }
     }
 
+    /// W_o, d0 and whether the reduction factor is on.
     pub fn params(&self) -> &ObstacleParams {
         &self.params
     }

@@ -10,11 +10,15 @@ pub struct TrackingWeights {
     pub longitudinal: f64,
     /// w_h, across it.
     pub lateral: f64,
+    /// On altitude error.
     pub altitude: f64,
+    /// On yaw error.
     pub yaw: f64,
+    /// On joint-angle error.
     pub joint: f64,
     /// Per rotor, on u_i − u_hover.
     pub thrust: f64,
+    /// On joint torque u_α.
     pub joint_torque: f64,
     /// Lateral weighs like longitudinal where the reference sits on the final waypoint.
     pub goal_full_position_weight: bool,

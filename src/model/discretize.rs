@@ -10,16 +10,22 @@ const NZ: usize = NX + NU;
 /// F(x, u) and its Jacobians A = ∂F/∂x (row-major NX×NX) and B = ∂F/∂u (NX×NU).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearization {
+    /// x_{k+1} = F(x_k, u_k).
     pub next: State,
+    /// A = ∂F/∂x.
     pub a: [[f64; NX]; NX],
+    /// B = ∂F/∂u.
     pub b: [[f64; NU]; NX],
 }
 
 /// An RK4 integrator of `f` over `dt_s` in `substeps` equal steps.
 #[derive(Debug, Clone)]
 pub struct Discretizer {
+    /// The vehicle the dynamics are of.
     pub params: VehicleParams,
+    /// Stage length dt, s.
     pub dt_s: f64,
+    /// RK4 steps per stage (at least 1).
     pub substeps: usize,
 }
 
@@ -34,6 +40,7 @@ fn rk4_step<T: Real>(prm: &VehicleParams, x: &[T; NX], u: &[T; NU], h: f64) -> [
 }
 
 impl Discretizer {
+    /// RK4 over `dt_s` in `substeps` steps (0 counts as 1).
     pub fn new(params: VehicleParams, dt_s: f64, substeps: usize) -> Self {
         Self {
             params,

@@ -17,9 +17,13 @@ pub trait Real:
     + Mul<f64, Output = Self>
     + Div<f64, Output = Self>
 {
+    /// The constant `v` (zero derivatives for a dual).
     fn cst(v: f64) -> Self;
+    /// The value, without derivatives.
     fn re(&self) -> f64;
+    /// sin, with its derivative.
     fn sin(self) -> Self;
+    /// cos, with its derivative.
     fn cos(self) -> Self;
 }
 
@@ -41,7 +45,9 @@ impl Real for f64 {
 /// A value with its derivatives along `N` seed directions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dual<const N: usize> {
+    /// The value.
     pub v: f64,
+    /// Its derivatives along each seed direction.
     pub d: [f64; N],
 }
 

@@ -13,19 +13,33 @@ pub const NU: usize = 5;
 
 /// State indices.
 pub mod ix {
+    /// North position, m.
     pub const PN: usize = 0;
+    /// East position, m.
     pub const PE: usize = 1;
+    /// Down position, m (altitude is −PD).
     pub const PD: usize = 2;
+    /// North velocity, m/s.
     pub const VN: usize = 3;
+    /// East velocity, m/s.
     pub const VE: usize = 4;
+    /// Down velocity, m/s.
     pub const VD: usize = 5;
+    /// Roll φ, rad.
     pub const ROLL: usize = 6;
+    /// Pitch θ, rad.
     pub const PITCH: usize = 7;
+    /// Yaw ψ of the configuration frame, rad.
     pub const YAW: usize = 8;
+    /// Body roll rate p, rad/s.
     pub const P: usize = 9;
+    /// Body pitch rate q, rad/s.
     pub const Q: usize = 10;
+    /// Body yaw rate r, rad/s.
     pub const R: usize = 11;
+    /// Joint angle α, rad (0 unfolded).
     pub const ALPHA: usize = 12;
+    /// Joint rate α̇, rad/s.
     pub const ALPHA_DOT: usize = 13;
 }
 

@@ -36,8 +36,11 @@ pub fn half_length_m(prm: &VehicleParams, alpha_rad: f64) -> f64 {
 /// and the two arms (u1–u2 and u3–u4, each a straight bar through the centre).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Footprint {
+    /// Rotor centres u1 … u4, m.
     pub rotors_m: [[f64; 2]; 4],
+    /// Radius of each prop disc, m.
     pub prop_radius_m: f64,
+    /// The two arms, each its two ends, m.
     pub arms_m: [[[f64; 2]; 2]; 2],
 }
 

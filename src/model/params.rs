@@ -5,22 +5,37 @@ use crate::config::VehicleConfig;
 /// MorphoCopter parameters (docs/ARCHITECTURE.md §4). Angles in radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleParams {
+    /// Total mass m, kg.
     pub mass_kg: f64,
+    /// Gravitational acceleration g, m/s².
     pub gravity_mps2: f64,
+    /// Centre of mass to each rotor centre, l, m.
     pub arm_length_m: f64,
+    /// Propeller radius p_l/2, m.
     pub prop_radius_m: f64,
     /// Rotor tilt δ, rad.
     pub rotor_tilt_rad: f64,
+    /// Yaw moment per newton of thrust k_m, m.
     pub yaw_moment_ratio_m: f64,
+    /// A of I_roll = A s² + B c², kg·m².
     pub inertia_a_kgm2: f64,
+    /// B of I_roll = A s² + B c², kg·m².
     pub inertia_b_kgm2: f64,
+    /// Yaw inertia C, kg·m².
     pub inertia_c_kgm2: f64,
+    /// Joint inertia I_joint, kg·m².
     pub joint_inertia_kgm2: f64,
+    /// Per-rotor thrust lower bound, N.
     pub thrust_min_n: f64,
+    /// Per-rotor thrust upper bound, N.
     pub thrust_max_n: f64,
+    /// Joint torque bound |u_α|, N·m.
     pub joint_torque_max_nm: f64,
+    /// Joint angle upper bound α_max, rad.
     pub joint_max_rad: f64,
+    /// Servo rate bound |α̇|, rad/s.
     pub servo_rate_max_radps: f64,
+    /// Autopilot yaw = ψ + factor·α (docs/ARCHITECTURE.md §3).
     pub yaw_offset_factor: f64,
 }
 

@@ -75,7 +75,9 @@ impl Real for Deps {
 /// Which entries of A (NX × NX) and B (NX × NU) can be nonzero.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct JacobianPattern {
+    /// `a[i][j]`: whether ∂F_i/∂x_j can be nonzero.
     pub a: [[bool; NX]; NX],
+    /// `b[i][j]`: whether ∂F_i/∂u_j can be nonzero.
     pub b: [[bool; NU]; NX],
 }
 

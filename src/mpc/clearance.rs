@@ -44,7 +44,9 @@ pub struct ClearanceParams {
 /// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Row {
+    /// h − r_prop − margin at the linearization point, m.
     pub value: f64,
+    /// ∂/∂(north, east, ψ, α) of the value.
     pub grad: [f64; 4],
 }
 
@@ -142,6 +144,7 @@ fn discs(prm: &VehicleParams, x: &State) -> Discs {
 }
 
 impl Clearance {
+    /// Rows for `prm`'s prop discs under `params`; buffers for 64 segments to start.
     pub fn new(params: ClearanceParams, prm: &VehicleParams) -> Self {
         Self {
             params,
@@ -151,6 +154,7 @@ impl Clearance {
         }
     }
 
+    /// The margin, row counts and penalty in use.
     pub fn params(&self) -> &ClearanceParams {
         &self.params
     }

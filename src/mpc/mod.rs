@@ -14,6 +14,7 @@ pub use planner::{Plan, PlanStatus, Planner, PlannerError, PlannerInput, Planner
 /// A monotonic clock, in seconds. The core never reads the time itself: the caller passes a
 /// clock in, so tests can run the time budget deterministically.
 pub trait Clock {
+    /// The time now, s, on a monotonic scale of the clock's own.
     fn now_s(&self) -> f64;
 }
 
@@ -22,6 +23,7 @@ pub trait Clock {
 pub struct WallClock(std::time::Instant);
 
 impl WallClock {
+    /// A clock whose zero is now.
     pub fn new() -> Self {
         Self(std::time::Instant::now())
     }

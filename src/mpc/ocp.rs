@@ -16,12 +16,15 @@ pub type Bound = (f64, f64);
 /// The state components bounded on x_1 … x_N, with their bounds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
+    /// Bounds on u = [u1 … u4 thrusts, N; u_α joint torque, N·m] (the paper's constraints).
     pub input: [Bound; NU],
     /// (state index, bound) pairs.
     pub state: Vec<(usize, Bound)>,
 }
 
 impl Bounds {
+    /// Thrust and joint-torque bounds of `prm`; roll and pitch within ±`tilt_max_rad`, α in
+    /// [0, α_max] and |α̇| within the servo rate.
     pub fn new(prm: &VehicleParams, tilt_max_rad: f64) -> Self {
         let t = (prm.thrust_min_n, prm.thrust_max_n);
         let tau = prm.joint_torque_max_nm;
@@ -57,12 +60,16 @@ impl Bounds {
 /// The cost split the planner reports.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CostSplit {
+    /// J_y: position, yaw and joint-angle tracking (Eq. 9).
     pub tracking: f64,
+    /// J_u: thrust and joint-torque effort (Eq. 10).
     pub control: f64,
+    /// J_o: the obstacle cost (Eq. 11).
     pub obstacle: f64,
 }
 
 impl CostSplit {
+    /// J_y + J_u + J_o (Eq. 8).
     pub fn total(&self) -> f64 {
         self.tracking + self.control + self.obstacle
     }
@@ -71,28 +78,40 @@ impl CostSplit {
 /// Gradient and Hessian of one stage's cost (already scaled by dt where it applies).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StageDerivs {
+    /// Gradient in x.
     pub gx: [f64; NX],
+    /// Gradient in u.
     pub gu: [f64; NU],
     /// The (north, east) block.
     pub h_ne: [[f64; 2]; 2],
-    /// Diagonal entries for down, ψ, α.
+    /// Diagonal entry for down …
     pub h_down: f64,
+    /// … ψ.
     pub h_yaw: f64,
+    /// … α.
     pub h_alpha: f64,
+    /// Diagonal of the Hessian in u.
     pub h_u: [f64; NU],
 }
 
 /// Everything that defines the OCP except the data that changes every cycle.
 #[derive(Debug, Clone)]
 pub struct Ocp {
+    /// Horizon N, stages.
     pub n: usize,
+    /// Stage length, s.
     pub dt_s: f64,
+    /// The RK4 discretization F with its Jacobians.
     pub disc: Discretizer,
+    /// Input and state bounds.
     pub bounds: Bounds,
+    /// The tracking and control weights.
     pub weights: TrackingWeights,
+    /// The obstacle cost J_o with the reduction factor.
     pub obstacle: ObstacleCost,
     /// The footprint clearance rows (None: the soft obstacle cost alone).
     pub clearance: Option<Clearance>,
+    /// The hover input u_hover, the reference the control cost weighs deviations from.
     pub u_hover: Input,
 }
 

@@ -33,17 +33,22 @@ pub struct PlannerInput<'a> {
 /// How a cycle ended.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum PlanStatus {
+    /// The KKT tolerances were met.
     Converged,
     /// The part flown before the next cycle stopped changing; the next cycle refines the rest.
     Settled,
+    /// The iteration cap (cold or warm), or a line search without descent, ended the solve.
     MaxIterations,
+    /// The wall-clock budget (`mpc.time_budget_ms`) ended the solve.
     TimeBudget,
     /// The QP (or the solve) failed; the previous plan, shifted, is flown.
     QpFailed {
+        /// What failed, or why the iterate could not be flown.
         error: String,
     },
     /// K consecutive failures, or a failure with no previous plan: a braking/hold plan.
     Fallback {
+        /// Why the planner fell back.
         reason: String,
     },
 }
@@ -61,42 +66,65 @@ impl PlanStatus {
 /// Invalid input: rejected, and the next valid input is planned normally.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlannerError {
+    /// A state component is NaN or infinite.
     #[error("state component {index} is not finite")]
-    NonFiniteState { index: usize },
+    NonFiniteState {
+        /// Which component ([`crate::model::ix`]).
+        index: usize,
+    },
+    /// The reference path cannot be used.
     #[error("invalid reference: {0}")]
     Reference(#[from] crate::reference::ReferenceError),
+    /// The input's time is NaN or infinite.
     #[error("time {0} is not finite")]
     NonFiniteTime(f64),
 }
 
-/// The planned trajectory: N + 1 states and N inputs at t_s[k] = time + k·dt.
+/// The planned trajectory: N + 1 states and N inputs at `t_s[k]` = time + k·dt.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// Time of each node, s.
     pub t_s: Vec<f64>,
+    /// States x_0 … x_N (configuration frame, NED).
     pub x: Vec<State>,
+    /// Inputs u_0 … u_{N−1}: rotor thrusts, N, and joint torque, N·m.
     pub u: Vec<Input>,
 }
 
 /// Wall-clock time per phase, ms.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Timings {
+    /// Building the position, yaw and joint references.
     pub reference_ms: f64,
+    /// Linearizing dynamics, cost and clearance rows, over all SQP iterations.
     pub linearize_ms: f64,
+    /// Solving the QPs.
     pub qp_ms: f64,
+    /// Line searches.
     pub line_search_ms: f64,
+    /// The whole cycle, from input to output.
     pub total_ms: f64,
 }
 
 /// The result of one cycle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerOutput {
+    /// How the cycle ended.
     pub status: PlanStatus,
+    /// The plan to fly: the new one, the previous one shifted, or a braking plan.
     pub plan: Plan,
+    /// SQP iterations this cycle (of both starts when a second start ran).
     pub iterations: usize,
+    /// Clarabel's interior-point iterations over all of them.
     pub qp_iterations: u32,
+    /// Time per phase.
     pub timings: Timings,
+    /// The plan's cost by part (tracking, control, obstacle).
     pub cost: CostSplit,
+    /// KKT stationarity ‖∇f + Jᵀλ‖∞ at the returned iterate with the last QP's multipliers
+    /// (∞ before a QP was solved).
     pub stationarity: f64,
+    /// Largest dynamics defect of the returned iterate (SI units).
     pub feasibility: f64,
     /// The largest violation of the clearance margin at any node of the new plan, m: > 0 when
     /// a clearance slack stayed active (the measured state was already inside the margin, or
@@ -147,6 +175,7 @@ pub struct Planner {
 }
 
 impl Planner {
+    /// The planner for `cfg`: the OCP, the QP sparsity and the Clarabel solver built once.
     pub fn new(cfg: &Config) -> Self {
         let prm = VehicleParams::from(&cfg.vehicle);
         let m = &cfg.mpc;

@@ -33,14 +33,19 @@ const INACTIVE_ROW_M: f64 = 100.0;
 /// Why a QP gave no usable step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum QpError {
+    /// Clarabel refused the problem at setup.
     #[error("Clarabel setup failed: {0}")]
     Setup(String),
+    /// Clarabel refused the new values (e.g. a changed sparsity pattern).
     #[error("Clarabel data update refused: {0}")]
     Update(String),
+    /// Clarabel stopped without a solution (its status, e.g. `MaxIterations`, `PrimalInfeasible`).
     #[error("Clarabel returned {0}")]
     Status(String),
+    /// A NaN or infinity in the data or in Clarabel's solution.
     #[error("the QP data has a non-finite value")]
     NonFinite,
+    /// Clarabel panicked; the solver is rebuilt for the next QP.
     #[error("Clarabel panicked")]
     Panicked,
 }
@@ -48,7 +53,9 @@ pub enum QpError {
 /// The QP's size: horizon, and clearance rows per stage (0: none, and no slacks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct QpShape {
+    /// Horizon N, stages.
     pub n: usize,
+    /// Clearance rows per stage (0: no rows and no slacks).
     pub clearance_rows: usize,
 }
 
@@ -79,21 +86,26 @@ pub struct Qp {
     bounds: Bounds,
     p: CscMatrix<f64>,
     a: CscMatrix<f64>,
+    /// The linear cost q, one entry per variable of Δz.
     pub q: Vec<f64>,
+    /// The constraint right-hand side b: equalities first, then inequalities.
     pub b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
-    /// The last solution: primal step (and slacks) and duals.
+    /// Primal part of the last solution: the step Δz, then the slacks.
     pub step: Vec<f64>,
+    /// Dual variables of the last solution, one per row of A.
     pub duals: Vec<f64>,
+    /// Clarabel's interior-point iterations on the last QP.
     pub iterations: u32,
 }
 
-/// Offset of x_k / u_k in Δz.
+/// Offset of x_k in Δz.
 pub fn x_off(k: usize) -> usize {
     k * NZ
 }
+/// Offset of u_k in Δz.
 pub fn u_off(k: usize) -> usize {
     k * NZ + NX
 }
@@ -190,14 +202,17 @@ impl Qp {
         qp
     }
 
+    /// Number of variables: the steps of x_0 … x_N and u_0 … u_{N−1}, then the slacks.
     pub fn nvar(&self) -> usize {
         self.lay.nvar
     }
 
+    /// Number of equality rows (initial state and dynamics).
     pub fn m_eq(&self) -> usize {
         self.lay.m_eq
     }
 
+    /// The horizon and clearance rows the QP was built for.
     pub fn shape(&self) -> QpShape {
         self.lay.shape
     }
@@ -405,16 +420,27 @@ impl Qp {
 /// A QP as plain data (CSC arrays), serializable for replay in a test.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct QpData {
+    /// Horizon N, stages.
     pub n: usize,
+    /// P (upper triangle): column pointers.
     pub p_colptr: Vec<usize>,
+    /// P: row index of each nonzero.
     pub p_rowval: Vec<usize>,
+    /// P: value of each nonzero.
     pub p_nzval: Vec<f64>,
+    /// A: column pointers.
     pub a_colptr: Vec<usize>,
+    /// A: row index of each nonzero.
     pub a_rowval: Vec<usize>,
+    /// A: value of each nonzero.
     pub a_nzval: Vec<f64>,
+    /// The linear cost q.
     pub q: Vec<f64>,
+    /// The constraint right-hand side b.
     pub b: Vec<f64>,
+    /// Equality rows (the first `m_eq` of A).
     pub m_eq: usize,
+    /// Inequality rows (the rest of A).
     pub m_in: usize,
 }
 

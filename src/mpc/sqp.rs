@@ -33,8 +33,12 @@ const MAX_DAMPING: f64 = 10.0;
 /// the previous plan) or of a cold one.
 #[derive(Clone, Copy)]
 pub struct Deadline<'a> {
+    /// The clock the deadline is read on.
     pub clock: &'a dyn Clock,
+    /// When the solve should end on `clock`, s: no iteration starts that, at the last one's
+    /// pace, would end after it.
     pub at_s: f64,
+    /// The solve starts from the previous plan: the warm iteration cap applies.
     pub warm: bool,
 }
 
@@ -50,8 +54,11 @@ pub struct SqpSettings {
     /// 1 … `settle_nodes` (what is flown before the next plan) by more than this (m, rad) and
     /// the iterate may be flown; 0: off.
     pub settle_tol: f64,
+    /// How many nodes after node 0 are flown before the next plan.
     pub settle_nodes: usize,
+    /// KKT stationarity tolerance ‖∇f + Jᵀλ‖∞ (cost units).
     pub stationarity_tol: f64,
+    /// KKT feasibility tolerance: largest dynamics defect (SI units).
     pub feasibility_tol: f64,
     /// An iterate whose largest dynamics defect is below this may be flown when the budget or
     /// the iteration cap stops the loop …
@@ -59,15 +66,18 @@ pub struct SqpSettings {
     /// … and whose nodes lie no deeper inside the clearance margin than the measured state
     /// plus this, m.
     pub acceptable_clearance_violation_m: f64,
+    /// Levenberg–Marquardt term on the QP Hessian's diagonal, where the adaptation starts.
     pub levenberg: f64,
-    /// Clarabel's iteration cap and tolerance per QP.
+    /// Clarabel's iteration cap per QP.
     pub qp_max_iterations: u32,
+    /// Clarabel's gap and feasibility tolerance.
     pub qp_tolerance: f64,
 }
 
 /// How the SQP loop ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SqpStatus {
+    /// The KKT tolerances were met.
     Converged,
     /// The part of the plan flown before the next cycle stopped changing (see
     /// [`SqpSettings::settle_tol`]); the rest is refined by the next cycle's warm start.
@@ -76,37 +86,51 @@ pub enum SqpStatus {
     MaxIterations,
     /// The wall-clock budget stopped the loop.
     TimeBudget,
+    /// A QP failed; the iterate is the last one before it.
     QpFailed(QpError),
 }
 
 /// Wall-clock time per phase, s.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PhaseTimes {
+    /// Linearizing dynamics, cost and clearance rows.
     pub linearize_s: f64,
+    /// Solving the QPs.
     pub qp_s: f64,
+    /// Line searches.
     pub line_search_s: f64,
 }
 
 /// The outcome of one solve; the trajectory is updated in place.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpReport {
+    /// How the loop ended.
     pub status: SqpStatus,
+    /// SQP iterations (QPs solved).
     pub iterations: usize,
+    /// Clarabel's interior-point iterations over all QPs.
     pub qp_iterations: u32,
+    /// KKT stationarity of the returned iterate with the last QP's multipliers (∞ before the
+    /// first QP).
     pub stationarity: f64,
+    /// Largest dynamics defect of the returned iterate (SI units).
     pub feasibility: f64,
     /// The largest violation of the clearance margin at any node of the returned iterate, m:
     /// > 0 when a slack stayed active (0 without clearance constraints).
     pub clearance_slack_m: f64,
     /// The returned iterate is dynamically consistent and clear enough to fly.
     pub acceptable: bool,
+    /// The returned iterate's cost by part.
     pub cost: CostSplit,
+    /// Time per phase.
     pub times: PhaseTimes,
 }
 
 /// The SQP workspace, allocated once per horizon.
 pub struct Sqp {
+    /// The loop's tunables.
     pub settings: SqpSettings,
+    /// The QP, its sparsity and its Clarabel solver.
     pub qp: Qp,
     lin: Vec<Linearization>,
     trial_x: Vec<State>,
@@ -119,6 +143,7 @@ pub struct Sqp {
 }
 
 impl Sqp {
+    /// The workspace for `ocp`'s horizon and clearance rows.
     pub fn new(ocp: &Ocp, settings: SqpSettings) -> Self {
         let n = ocp.n;
         let zero = ocp.disc.linearize(&[0.0; NX], &[0.0; NU]);

@@ -19,11 +19,14 @@ pub struct ScanPoint {
 /// The accepted range interval, m: the sensor's limits and the perception crop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RangeGate {
+    /// Shortest range kept, m.
     pub min_m: f64,
+    /// Longest range kept, m.
     pub max_m: f64,
 }
 
 impl RangeGate {
+    /// The sensor's valid interval, cut at `perception.range_crop_m`.
     pub fn new(perception: &PerceptionConfig, lidar: &LidarConfig) -> Self {
         Self {
             min_m: lidar.range_min_m,

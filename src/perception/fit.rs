@@ -4,7 +4,9 @@
 /// A fitted line: centroid and unit direction, (north, east) m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Line {
+    /// Mean of the fitted points, m.
     pub centroid_m: [f64; 2],
+    /// Unit direction of the line.
     pub dir: [f64; 2],
 }
 

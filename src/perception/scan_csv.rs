@@ -13,21 +13,32 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ScanCsvError {
     // The OS error is in the message, not a `source`, so an error chain prints it once.
+    /// The file could not be read.
     #[error("{file}: cannot read: {error}")]
     Io {
+        /// The file.
         file: PathBuf,
+        /// What the OS said.
         error: std::io::Error,
     },
+    /// The first line is not a header this reader knows.
     #[error("{file}:1: expected the header `{expected}`, found {found:?}")]
     Header {
+        /// The file.
         file: PathBuf,
+        /// The header(s) expected.
         expected: &'static str,
+        /// The first line as found.
         found: String,
     },
+    /// A data line does not parse.
     #[error("{file}:{line}: {message}")]
     Line {
+        /// The file.
         file: PathBuf,
+        /// 1-based line.
         line: usize,
+        /// What is wrong with it.
         message: String,
     },
 }

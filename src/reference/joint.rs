@@ -64,7 +64,7 @@ pub fn body_y_clearance(
     best
 }
 
-/// Replaces each α_ref[k] by the maximum over nodes k − lookbehind ..= k + lookahead: the
+/// Replaces each `α_ref[k]` by the maximum over nodes k − lookbehind ..= k + lookahead: the
 /// look-ahead starts folding early enough for the servo; the look-behind keeps
 /// the vehicle folded a little after the rays clear, because the tracking cost on the unfolded
 /// nodes ahead otherwise makes the plan start unfolding while the rear props are still in the

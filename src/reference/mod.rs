@@ -14,14 +14,23 @@ use crate::perception::Segment;
 /// Why a reference could not be built.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum ReferenceError {
+    /// The path has no waypoint.
     #[error("the reference path has no waypoint")]
     EmptyPath,
+    /// A waypoint has a NaN or infinite coordinate.
     #[error("waypoint {index} has a non-finite coordinate")]
-    NonFinite { index: usize },
+    NonFinite {
+        /// Which waypoint, 0-based.
+        index: usize,
+    },
+    /// A waypoint CSV file does not parse.
     #[error("{file}:{line}: {msg}")]
     Csv {
+        /// The file.
         file: String,
+        /// 1-based line.
         line: usize,
+        /// What is wrong there.
         msg: String,
     },
 }
@@ -31,7 +40,9 @@ pub enum ReferenceError {
 pub struct StageRef {
     /// Position reference, NED, m.
     pub p_ned_m: [f64; 3],
+    /// Yaw reference ψ_ref (configuration frame), rad (Eq. 12).
     pub yaw_rad: f64,
+    /// Joint reference α_ref, rad (Eq. 13–14).
     pub alpha_rad: f64,
     /// Direction of the reference path at this node (rotates the lateral/longitudinal weights).
     pub path_dir_rad: f64,
@@ -41,6 +52,7 @@ pub struct StageRef {
 
 /// What one cycle's references are built from.
 pub struct Cycle<'a> {
+    /// The reference path, timed at the nominal speeds.
     pub path: &'a Path,
     /// The measured state.
     pub x0: &'a State,
@@ -66,6 +78,7 @@ pub struct ReferenceBuilder {
 }
 
 impl ReferenceBuilder {
+    /// A builder for `dt_s` stages with `cfg`'s speeds and `prm`'s footprint for the clearance rays.
     pub fn new(cfg: &ReferenceConfig, prm: &VehicleParams, dt_s: f64) -> Self {
         Self {
             cfg: cfg.clone(),
@@ -83,6 +96,7 @@ impl ReferenceBuilder {
         self.prev_time_s = None;
     }
 
+    /// The nominal speeds the path is timed at.
     pub fn speeds(&self) -> Speeds {
         Speeds {
             horizontal_mps: self.cfg.speed_horizontal_mps,

@@ -6,7 +6,9 @@ use std::path::Path as FsPath;
 /// Horizontal and vertical nominal speeds along the path, m/s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Speeds {
+    /// Along the ground, m/s.
     pub horizontal_mps: f64,
+    /// Up or down, m/s.
     pub vertical_mps: f64,
 }
 
@@ -23,6 +25,7 @@ pub struct Path {
 /// One sample of the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathSample {
+    /// Position on the path (north, east, down), m.
     pub p_ned_m: [f64; 3],
     /// Horizontal direction of travel there (0 = north, clockwise), rad.
     pub dir_rad: f64,
