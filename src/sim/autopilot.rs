@@ -61,11 +61,13 @@ pub struct SimAutopilot {
     ground_z_m: Option<f64>,
     next_s: [f64; 4],
     outbox: Vec<MavMessage>,
-    /// Setpoints received (all) and accepted.
+    /// SET_POSITION_TARGET_LOCAL_NED messages received …
     pub setpoints_received: usize,
+    /// … of which rejected (wrong frame, type mask or target, a non-finite value).
     pub setpoints_rejected: usize,
-    /// DO_SET_MODE and ARM commands received.
+    /// DO_SET_MODE commands received …
     pub mode_requests: usize,
+    /// … and ARM/DISARM commands received.
     pub arm_requests: usize,
     /// STATUSTEXTs received (the companion's), with their receive time.
     pub texts: Vec<(f64, String)>,
@@ -126,14 +128,17 @@ impl SimAutopilot {
         &self.plant.x
     }
 
+    /// Simulated time, s.
     pub fn time_s(&self) -> f64 {
         self.t_s
     }
 
+    /// Whether the vehicle is armed.
     pub fn armed(&self) -> bool {
         self.armed
     }
 
+    /// PX4's main mode (POSCTL, OFFBOARD …), as the HEARTBEAT reports it.
     pub fn main_mode(&self) -> u8 {
         codec::px4_main_mode(self.custom_mode)
     }

@@ -77,8 +77,9 @@ pub struct Contact {
     pub t_s: f64,
     /// The vehicle's (north, east) position then, m.
     pub p_ne_m: [f64; 2],
-    /// Its yaw ψ (configuration frame) and joint angle α then, rad.
+    /// Its yaw ψ (configuration frame) then, rad.
     pub yaw_rad: f64,
+    /// Its joint angle α then, rad.
     pub joint_rad: f64,
     /// Index of the obstacle in the scenario's `[[obstacles]]` list (0-based).
     pub obstacle: usize,
@@ -102,10 +103,15 @@ pub fn distance_to_polyline_m(p: [f64; 2], wps: &[[f64; 3]]) -> f64 {
 /// Planner statistics over a run.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct PlannerStats {
+    /// Planner cycles.
     pub cycles: usize,
+    /// Median solve time, ms.
     pub solve_ms_p50: f64,
+    /// 99th-percentile solve time, ms.
     pub solve_ms_p99: f64,
+    /// Longest solve, ms.
     pub solve_ms_max: f64,
+    /// Mean SQP iterations per cycle.
     pub sqp_iterations_mean: f64,
     /// Cycles without a usable new plan.
     pub failures: usize,
@@ -116,25 +122,39 @@ pub struct PlannerStats {
 /// Everything `morphoplan sim --json` reports.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Metrics {
+    /// The scenario's name.
     pub scenario: String,
+    /// Whether the cost reduction factor was on (`cost.crf`).
     pub crf: bool,
+    /// The simulator's seed (`sim.seed`).
     pub seed: u64,
+    /// The vehicle came within the goal's tolerance.
     pub reached_goal: bool,
+    /// The flown footprint touched an obstacle.
     pub collided: bool,
+    /// Reached the goal without a contact.
     pub success: bool,
+    /// Simulated time the goal was reached, s.
     pub time_to_goal_s: Option<f64>,
+    /// Smallest footprint clearance to the true obstacles over the flight, m; ≤ 0: contact,
+    /// infinite with no obstacle in reach.
     pub min_clearance_m: f64,
     /// The first contact of the flown footprint; None when it never touched.
     pub first_contact: Option<Contact>,
     /// The smallest footprint clearance, against the true world, of any plan the planner
     /// handed out (nodes 1 … N); None with no plan or no obstacle in reach.
     pub min_planned_clearance_m: Option<f64>,
+    /// Mean horizontal distance from the vehicle to the reference path over the planner cycles, m.
     pub mean_deviation_m: f64,
+    /// Largest such distance, m.
     pub max_deviation_m: f64,
+    /// Largest joint angle α flown, rad.
     pub max_joint_angle_rad: f64,
+    /// Solve times, iterations, failures.
     pub planner: PlannerStats,
     /// Whether the scenario's `[expect]` is met, and why not.
     pub expect_met: bool,
+    /// One line per unmet `[expect]` key.
     pub expect_failures: Vec<String>,
 }
 

@@ -10,6 +10,7 @@ use crate::model::{f, ix, State, VehicleParams};
 pub struct Plant {
     /// The true vehicle (the model scaled by the mismatch factors).
     prm: VehicleParams,
+    /// The true state (configuration frame, NED).
     pub x: State,
     /// Rotor thrusts after the motor lag, N.
     pub thrust_n: [f64; 4],
@@ -20,6 +21,8 @@ pub struct Plant {
 }
 
 impl Plant {
+    /// The vehicle of `model` scaled by `cfg`'s mass, inertia and thrust factors, at `x0`, its
+    /// rotors at the true vehicle's hover thrust.
     pub fn new(model: &VehicleParams, cfg: &SimConfig, x0: State) -> Self {
         let mut prm = model.clone();
         prm.mass_kg *= cfg.mass_scale;

@@ -15,7 +15,9 @@ const T_MIN_M: f64 = 1e-9;
 /// A ray in the NED world frame: origin (m) and unit direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
+    /// Where the ray starts (north, east, down), m.
     pub origin_ned_m: [f64; 3],
+    /// Its unit direction (north, east, down).
     pub dir_ned: [f64; 3],
 }
 

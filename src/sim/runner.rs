@@ -33,7 +33,9 @@ pub struct Trace {
 
 /// A finished run.
 pub struct SimResult {
+    /// What the flight achieved.
     pub metrics: Metrics,
+    /// What it looked like, for the figure.
     pub trace: Trace,
 }
 

@@ -9,14 +9,21 @@ use std::path::{Path, PathBuf};
 /// One closed-loop test world.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct World {
+    /// Short name (the file's `name`), used in tables and file names.
     pub name: String,
+    /// One line saying what the world tests.
     pub description: String,
     /// Simulated time limit, s.
     pub duration_s: f64,
+    /// Where the vehicle hovers at t = 0.
     pub start: Start,
+    /// Where it must get to.
     pub goal: Goal,
+    /// The path the planner tracks.
     pub reference: Reference,
+    /// What a correct planner achieves here.
     pub expect: Expect,
+    /// The obstacles, true geometry (the LiDAR is ray-cast against them).
     pub obstacles: Vec<Obstacle>,
 }
 
@@ -69,6 +76,7 @@ pub struct Expect {
 /// A vertical prism: a horizontal cross-section between two heights.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Obstacle {
+    /// Its horizontal cross-section.
     pub shape: Shape,
     /// [bottom, top] above the ground, m; bottom < top.
     pub height_m: [f64; 2],
@@ -81,16 +89,23 @@ pub struct Obstacle {
 pub enum Shape {
     /// Rectangle of `size_m` along its own x and y axes, rotated by `yaw_rad` (NED yaw).
     Box {
+        /// Centre [north, east], m.
         center_m: [f64; 2],
+        /// Side lengths along the box's own x and y, m.
         size_m: [f64; 2],
+        /// Rotation of the box's x axis from north, rad (NED yaw).
         yaw_rad: f64,
     },
+    /// Vertical cylinder (a pillar).
     Cylinder {
+        /// Centre [north, east], m.
         center_m: [f64; 2],
+        /// Radius, m.
         radius_m: f64,
     },
     /// Simple polygon (convex or not, either winding), each vertex once (not closed).
     Polygon {
+        /// The vertices [north, east], m, in order around the outline.
         vertices_m: Vec<[f64; 2]>,
     },
 }
@@ -102,23 +117,33 @@ pub enum WorldError {
     /// print the chain do not repeat it).
     #[error("{file}: cannot read: {error}")]
     Io {
+        /// The scenario file.
         file: PathBuf,
+        /// What the OS said.
         error: std::io::Error,
     },
     /// Malformed TOML, an unknown or missing key, or a wrong type; 1-based line and column.
     #[error("{file}:{line}:{col}: {key_prefix}{message}")]
     Parse {
+        /// The scenario file.
         file: PathBuf,
+        /// 1-based line of the error.
         line: usize,
+        /// 1-based column of the error.
         col: usize,
+        /// The dotted key path followed by ": ", or empty when unknown.
         key_prefix: String,
+        /// The TOML parser's message.
         message: String,
     },
     /// A value out of range; `key` is a dotted path such as `obstacles[3].radius_m`.
     #[error("{file}: {key}: {message}")]
     Invalid {
+        /// The scenario file.
         file: PathBuf,
+        /// Dotted path of the bad value, e.g. `obstacles[3].radius_m`.
         key: String,
+        /// What is allowed.
         message: String,
     },
 }
