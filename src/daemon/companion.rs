@@ -38,10 +38,12 @@ impl LinkStage {
         }
     }
 
+    /// The offboard state machine.
     pub fn offboard(&self) -> &Offboard {
         &self.offboard
     }
 
+    /// The offboard state machine, to feed it.
     pub fn offboard_mut(&mut self) -> &mut Offboard {
         &mut self.offboard
     }
@@ -137,11 +139,15 @@ impl LinkStage {
 
 /// Both stages on one thread (the in-process `sitl`).
 pub struct Companion {
+    /// Scan → segments → plan.
     pub plan: PlanStage,
+    /// Telemetry in, setpoints and commands out.
     pub link: LinkStage,
 }
 
 impl Companion {
+    /// `planner_cfg` may differ from `cfg` in its time budget; without `waypoints` the vehicle
+    /// holds where it is first seen.
     pub fn new(
         cfg: &Config,
         planner_cfg: &Config,

@@ -17,12 +17,15 @@ use tracing::{info, warn};
 /// The newest revolution and when it arrived (s on the daemon's clock).
 #[derive(Debug, Clone)]
 pub struct Arrival {
+    /// Arrival time, s on the daemon's clock.
     pub received_s: f64,
+    /// The revolution, in the body frame.
     pub scan: Arc<Scan>,
 }
 
 /// The running feed.
 pub struct LidarFeed {
+    /// The newest revolution (None before the first).
     pub newest: watch::Receiver<Option<Arrival>>,
     stop: Arc<AtomicBool>,
     /// Set when the source ended by itself (a file played out), not by a panic.

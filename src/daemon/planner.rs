@@ -14,11 +14,13 @@ use tokio::sync::mpsc;
 /// One planning job.
 #[derive(Debug, Clone)]
 pub struct Job {
-    /// The measured state and its time on the daemon's clock, s.
+    /// The measured state.
     pub state: State,
+    /// Time of the state on the daemon's clock, s.
     pub t_s: f64,
-    /// The newest revolution (body frame) and when it arrived, s.
+    /// The newest revolution (body frame).
     pub scan: Arc<Scan>,
+    /// When the revolution arrived on the daemon's clock, s.
     pub scan_received_s: f64,
     /// A new OFFBOARD session began (or the planner is stuck in its fallback): start the
     /// planner cold, and without a reference path hold where the vehicle is now.
@@ -27,12 +29,15 @@ pub struct Job {
 
 /// A finished job.
 pub struct Done {
+    /// The cycle the job gave.
     pub cycle: Cycle,
+    /// When its revolution arrived, s (for the scan-to-setpoint latency).
     pub scan_received_s: f64,
 }
 
 /// What plans (the pipeline, or a stand-in in tests).
 pub trait PlanWorker: Send + 'static {
+    /// Plans one job: the scan into segments, then `Planner::step`.
     fn plan(&mut self, job: &Job, clock: &dyn Clock) -> Cycle;
 }
 
@@ -48,6 +53,7 @@ impl PlanWorker for PlanStage {
 /// The running planner thread.
 pub struct PlannerThread {
     jobs: Option<std::sync::mpsc::Sender<Job>>,
+    /// Finished jobs, in order.
     pub results: mpsc::UnboundedReceiver<Done>,
     handle: Option<JoinHandle<()>>,
 }

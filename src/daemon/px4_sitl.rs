@@ -32,16 +32,22 @@ use std::time::{Duration, Instant};
 /// Why the served SITL could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
+    /// The MAVLink UDP endpoint could not be set up.
     #[error(transparent)]
     Udp(#[from] UdpError),
+    /// The pseudo-terminal the LiDAR emulator serves could not be opened.
     #[error("the LiDAR pseudo-terminal: {0}")]
     Pty(#[from] PtyError),
+    /// The path given for the LiDAR could not be made a link to the pty.
     #[error("{path}: cannot link the LiDAR there: {source}")]
     Link {
+        /// The path.
         path: PathBuf,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
+    /// A UDP socket error.
     #[error("UDP I/O: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -62,21 +68,29 @@ pub struct ServeOptions {
 /// What the autopilot side measured.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Served {
+    /// When the autopilot first entered OFFBOARD, s since the start.
     pub offboard_at_s: Option<f64>,
+    /// When the vehicle was first armed, s.
     pub armed_at_s: Option<f64>,
     /// When the vehicle left the ground.
     pub airborne_at_s: Option<f64>,
+    /// SET_POSITION_TARGET_LOCAL_NED messages received.
     pub setpoints_received: usize,
+    /// … of which rejected (wrong frame, type mask or target, a non-finite value).
     pub setpoints_rejected: usize,
     /// Setpoints per second between the first and the last one received.
     pub setpoint_rate_hz: f64,
-    /// Intervals between consecutive setpoints at the receiver, ms.
+    /// Median interval between consecutive setpoints at the receiver, ms.
     pub setpoint_interval_ms_p50: f64,
+    /// 99th percentile of those intervals, ms.
     pub setpoint_interval_ms_p99: f64,
+    /// Longest interval, ms.
     pub setpoint_interval_ms_max: f64,
     /// Standard deviation of those intervals, ms.
     pub setpoint_jitter_ms: f64,
+    /// DO_SET_MODE commands received.
     pub mode_requests: usize,
+    /// ARM/DISARM commands received.
     pub arm_requests: usize,
     /// From the start of an injected LiDAR outage to the companion's HOLD (its STATUSTEXT
     /// comes with its first held setpoint), s.
@@ -89,7 +103,9 @@ pub struct Served {
 
 /// A finished served run.
 pub struct ServeResult {
+    /// The flight, as `sim` reports it.
     pub metrics: Metrics,
+    /// What the autopilot side measured of the link.
     pub link: Served,
 }
 

@@ -38,10 +38,15 @@ const JOIN_WAIT: Duration = Duration::from_millis(400);
 
 /// Everything the shell drives.
 pub struct Parts {
+    /// The MAVLink link to the autopilot.
     pub transport: Transport,
+    /// Whose datagrams are read and answered.
     pub peer: PeerLock,
+    /// The LiDAR thread's revolutions.
     pub lidar: LidarFeed,
+    /// The planner thread.
     pub planner: PlannerThread,
+    /// The recorder thread, with `--record`.
     pub recorder: Option<RecorderThread>,
 }
 
@@ -49,6 +54,7 @@ pub struct Parts {
 pub struct Options {
     /// The run's epoch: the LiDAR's arrival times count from it too.
     pub epoch: Instant,
+    /// Stop after this long, s (`--duration`); None: until a signal or a fault.
     pub duration_s: Option<f64>,
 }
 

@@ -31,14 +31,21 @@ use crate::sim::{LidarSim, World};
 /// Link figures of a SITL run (simulated time).
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct LinkFigures {
+    /// When the simulated autopilot first entered OFFBOARD, s.
     pub offboard_at_s: Option<f64>,
+    /// When it was first armed, s.
     pub armed_at_s: Option<f64>,
+    /// When the companion's link first flew plans (phase Active), s.
     pub active_at_s: Option<f64>,
     /// Setpoints the autopilot received per second of simulated time.
     pub setpoint_rate_hz: f64,
+    /// SET_POSITION_TARGET_LOCAL_NED messages the autopilot received.
     pub setpoints_received: usize,
+    /// … of which it rejected.
     pub setpoints_rejected: usize,
+    /// Datagrams the companion sent.
     pub datagrams_to_autopilot: usize,
+    /// Datagrams the autopilot sent.
     pub datagrams_to_companion: usize,
     /// The companion's link phase at the end.
     pub final_phase: String,
@@ -46,7 +53,9 @@ pub struct LinkFigures {
 
 /// A finished SITL run.
 pub struct SitlResult {
+    /// The flight, as `sim` reports it.
     pub metrics: Metrics,
+    /// The link's figures.
     pub link: LinkFigures,
 }
 

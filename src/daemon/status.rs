@@ -49,8 +49,11 @@ pub fn describe(e: &LinkEvent) -> String {
 pub struct Extra {
     /// Setpoints sent over the last status period, per second.
     pub setpoint_rate_hz: f64,
+    /// Planner cycles so far.
     pub cycles: u64,
+    /// Solve time of the last cycle, ms.
     pub last_solve_ms: Option<f64>,
+    /// The LiDAR session's counts (a live device only).
     pub lidar: Option<LidarCounts>,
 }
 
@@ -110,17 +113,25 @@ pub fn status_line(link: &mut LinkStage, t_s: f64, x: &Extra) -> String {
 /// The run's totals.
 #[derive(Debug, Clone, Default)]
 pub struct Totals {
+    /// Wall-clock length of the run, s.
     pub duration_s: f64,
+    /// Planner cycles.
     pub cycles: u64,
+    /// SET_POSITION_TARGET_LOCAL_NED messages sent.
     pub setpoints_sent: u64,
+    /// Solve time of every cycle, ms.
     pub solve_ms: Vec<f64>,
     /// From a revolution's arrival to the first setpoint sent from the plan made on it, ms.
     pub scan_to_setpoint_ms: Vec<f64>,
+    /// Datagrams that held no MAVLink message.
     pub garbage_datagrams: u64,
+    /// Datagrams from another address than the autopilot's.
     pub foreign_datagrams: u64,
+    /// MAVLink messages from other systems or components than the autopilot.
     pub foreign_messages: u64,
     /// Cycles the recorder could not keep up with (dropped, not written).
     pub record_dropped: u64,
+    /// The link's phase at the end.
     pub final_phase: String,
     /// Why the run stopped early: a task failed (the exit is then non-zero).
     pub fault: Option<String>,

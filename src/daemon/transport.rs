@@ -17,21 +17,30 @@ use tokio::sync::mpsc;
 /// Why the transport could not be opened or used.
 #[derive(Debug, thiserror::Error)]
 pub enum TransportError {
+    /// The UDP endpoint could not be bound or resolved.
     #[error(transparent)]
     Udp(#[from] UdpError),
+    /// The serial device could not be opened.
     #[error("cannot open {path} at {baud} bit/s: {source}")]
     SerialOpen {
+        /// The device.
         path: String,
+        /// The line rate asked for, bit/s.
         baud: u32,
+        /// What serialport said.
         #[source]
         source: serialport::Error,
     },
+    /// Reading or writing the open serial line failed, or its reader thread ended.
     #[error("MAVLink serial line {path}: {source}")]
     SerialIo {
+        /// The device.
         path: String,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
+    /// A UDP socket error that is not transient.
     #[error("MAVLink UDP: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -46,14 +55,22 @@ pub enum Incoming {
 
 /// An open transport.
 pub enum Transport {
+    /// `udpin:` or `udpout:`: one tokio socket.
     Udp {
+        /// The socket.
         socket: UdpSocket,
+        /// Receive buffer, one datagram's worth (64 KiB).
         buf: Vec<u8>,
     },
+    /// `serial:`: the device served by a reader and a writer thread.
     Serial {
+        /// The device, for messages.
         path: String,
+        /// Bytes (or the error that ended reading) from the reader thread.
         rx: mpsc::Receiver<std::io::Result<Vec<u8>>>,
+        /// Frames to the writer thread.
         tx: std::sync::mpsc::Sender<Vec<u8>>,
+        /// Set to stop both threads.
         stop: Arc<AtomicBool>,
     },
 }

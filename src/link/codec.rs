@@ -25,8 +25,9 @@ pub const AUTOPILOT_COMPONENT_ID: u8 = 1;
 pub const TYPE_MASK_POS_VEL_ACC_YAW: u16 = 2048;
 /// PX4's main mode number of OFFBOARD, in bits 16–23 of HEARTBEAT.custom_mode.
 pub const PX4_MAIN_MODE_OFFBOARD: u8 = 6;
-/// PX4's AUTO main mode and its LOITER (hold) sub mode (bits 24–31).
+/// PX4's AUTO main mode.
 pub const PX4_MAIN_MODE_AUTO: u8 = 4;
+/// PX4's LOITER (hold) sub mode of AUTO, in bits 24–31 of HEARTBEAT.custom_mode.
 pub const PX4_SUB_MODE_AUTO_LOITER: u8 = 3;
 /// PX4's POSCTL main mode.
 pub const PX4_MAIN_MODE_POSCTL: u8 = 3;
@@ -52,6 +53,7 @@ pub struct Framer {
 }
 
 impl Framer {
+    /// A framer sending as `system_id`/`component_id`, sequence from 0.
     pub fn new(system_id: u8, component_id: u8) -> Self {
         Self {
             system_id,

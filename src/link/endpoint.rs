@@ -16,7 +16,9 @@ pub const EXPECTED: &str =
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("bad MAVLink endpoint {input:?}: {reason} (expected {EXPECTED})")]
 pub struct EndpointError {
+    /// The string given.
     pub input: String,
+    /// What is wrong with it.
     pub reason: String,
 }
 
@@ -27,8 +29,13 @@ pub enum Endpoint {
     UdpIn(SocketAddr),
     /// Send to this `host:port` (resolved when opened) from an ephemeral port.
     UdpOut(String),
-    /// A serial device at a line rate, bit/s.
-    Serial { path: String, baud: u32 },
+    /// A serial device at a line rate (`serial:/dev/ttyX:BAUD`).
+    Serial {
+        /// The device.
+        path: String,
+        /// The line rate, bit/s.
+        baud: u32,
+    },
 }
 
 impl FromStr for Endpoint {

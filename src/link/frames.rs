@@ -7,7 +7,9 @@ use crate::perception::frames::rotation_ned_from_body;
 /// Where commands go: the autopilot's system and component ids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Target {
+    /// The autopilot's MAVLink system id.
     pub system_id: u8,
+    /// Its component id.
     pub component_id: u8,
 }
 

@@ -7,11 +7,15 @@ use crate::mpc::Plan;
 /// One setpoint in the configuration frame (NED world).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Setpoint {
+    /// Position (north, east, down), m.
     pub p_ned_m: [f64; 3],
+    /// Velocity feed-forward (north, east, down), m/s.
     pub v_ned_mps: [f64; 3],
     /// Feed-forward acceleration: the plan's velocity slope over the current stage.
     pub a_ned_mps2: [f64; 3],
+    /// Yaw ψ of the configuration frame, rad (the autopilot gets ψ + factor·α).
     pub yaw_rad: f64,
+    /// Joint angle α, rad.
     pub joint_rad: f64,
 }
 

@@ -42,6 +42,7 @@ fn is_frame_at_start(b: &[u8], msgs: &[(MavHeader, MavMessage)]) -> bool {
 }
 
 impl StreamDecoder {
+    /// A decoder with nothing buffered.
     pub fn new() -> Self {
         Self::default()
     }

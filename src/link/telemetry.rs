@@ -14,8 +14,11 @@ use mavlink::dialects::common::{ATTITUDE_DATA, LOCAL_POSITION_NED_DATA};
 /// The servo model and frame factor the estimate needs.
 #[derive(Debug, Clone, Copy)]
 pub struct JointModel {
+    /// Servo rate limit |α̇|, rad/s (`vehicle.servo_rate_max_radps`).
     pub servo_rate_radps: f64,
+    /// Joint stop α_max, rad (`vehicle.joint_max_rad`).
     pub joint_max_rad: f64,
+    /// δ = factor·α between the autopilot's attitude frame and the configuration frame.
     pub yaw_offset_factor: f64,
 }
 
@@ -38,6 +41,7 @@ fn finite<const N: usize>(v: [f32; N]) -> Option<[f64; N]> {
 }
 
 impl Telemetry {
+    /// No telemetry yet; the joint estimate starts unfolded.
     pub fn new(joint: JointModel) -> Self {
         Self {
             joint,

@@ -11,20 +11,36 @@ use std::time::Duration;
 /// Why an endpoint could not be opened or used.
 #[derive(Debug, thiserror::Error)]
 pub enum UdpError {
+    /// The endpoint string does not parse.
     #[error(transparent)]
     Endpoint(#[from] super::endpoint::EndpointError),
+    /// The endpoint is not `udpin:` or `udpout:`.
     #[error("{0}: not a UDP endpoint here (udpin:HOST:PORT or udpout:HOST:PORT)")]
     NotUdp(String),
+    /// Another program holds the port.
     #[error("UDP address {addr} is already in use (another morphoplan, MAVSDK or QGroundControl on that port?)")]
-    InUse { addr: SocketAddr },
+    InUse {
+        /// The address.
+        addr: SocketAddr,
+    },
+    /// Binding failed for another reason.
     #[error("cannot bind UDP {addr}: {source}")]
     Bind {
+        /// The address.
         addr: SocketAddr,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
+    /// `udpout:`'s host does not resolve.
     #[error("cannot resolve {input:?}: {reason}")]
-    Resolve { input: String, reason: String },
+    Resolve {
+        /// The HOST:PORT given.
+        input: String,
+        /// Why it does not resolve.
+        reason: String,
+    },
+    /// A socket error that is not transient.
     #[error("UDP I/O: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -107,6 +123,7 @@ impl UdpLink {
         })
     }
 
+    /// The address the socket is bound to.
     pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
         self.socket.local_addr()
     }

@@ -64,7 +64,9 @@ struct Autonomy {
 /// The autopilot as its HEARTBEAT describes it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct AutopilotMode {
+    /// PX4's main mode (from `custom_mode`).
     pub main_mode: u8,
+    /// Whether the vehicle is armed.
     pub armed: bool,
 }
 
@@ -107,6 +109,7 @@ pub struct Offboard {
 }
 
 impl Offboard {
+    /// The state machine for `cfg.link`, waiting for an autopilot.
     pub fn new(cfg: &Config) -> Self {
         let l = &cfg.link;
         Self {
@@ -158,6 +161,7 @@ impl Offboard {
         }
     }
 
+    /// Where the link is.
     pub fn phase(&self) -> Phase {
         self.phase
     }

@@ -57,30 +57,43 @@ impl HoldReason {
 /// What happened, for the log.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LinkEvent {
+    /// The first HEARTBEAT from an autopilot: the link talks to this system from now on.
     AutopilotFound {
+        /// Its MAVLink system id.
         system_id: u8,
+        /// Its component id.
         component_id: u8,
     },
     /// Streaming setpoints that follow the vehicle.
     Following,
     /// Position or attitude went stale outside OFFBOARD: the stream stops.
     TelemetryLost,
+    /// DO_SET_MODE OFFBOARD sent (`link.request_offboard`).
     OffboardRequested {
+        /// How many times so far, 1-based.
         attempt: u32,
     },
+    /// ARM sent (`link.arm`).
     ArmRequested {
+        /// How many times so far, 1-based.
         attempt: u32,
     },
+    /// The autopilot answered a command (COMMAND_ACK).
     CommandAck {
+        /// The command answered.
         command: MavCmd,
+        /// Its answer; anything but ACCEPTED is logged as a warning.
         result: MavResult,
     },
     /// The command was sent `attempts` times without the autopilot confirming it; the daemon
     /// no longer asks.
     CommandGaveUp {
+        /// The command.
         command: MavCmd,
+        /// How many times it was sent.
         attempts: u32,
     },
+    /// HEARTBEAT shows the autopilot in OFFBOARD.
     OffboardConfirmed,
     /// OFFBOARD and armed: plans are flown, each from the state measured after this point.
     Engaged,
@@ -88,16 +101,21 @@ pub enum LinkEvent {
     TakingOff,
     /// At the take-off altitude: plans are flown from here.
     Airborne,
+    /// In OFFBOARD and armed, but an input went stale: braking to a hold.
     Holding(HoldReason),
     /// The hold's cause cleared: plans are flown again, from the state measured now.
     Resumed,
     /// The autopilot left OFFBOARD or disarmed (the pilot or a failsafe took over): back to
     /// following; the daemon never asks for OFFBOARD or arms again by itself.
     TakenOver {
+        /// PX4's main mode the HEARTBEAT shows now.
         main_mode: u8,
+        /// Whether the vehicle is still armed.
         armed: bool,
     },
+    /// No HEARTBEAT for `link.heartbeat_timeout_s`.
     AutopilotLost,
+    /// HEARTBEATs arrive again after the autopilot was lost.
     AutopilotBack,
     /// A STATUSTEXT from the autopilot.
     StatusText(String),
