@@ -21,17 +21,21 @@ use frames::{FrameStream, StreamKind};
 /// What the emulated device reports about itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmulatorConfig {
+    /// The GET_INFO answer.
     pub info: DeviceInfo,
     /// The typical scan mode (what GET_LIDAR_CONF recommends).
     pub typical: StreamKind,
-    /// Time per sample in each mode, µs.
+    /// Time per sample in the standard mode …
     pub standard_us: f64,
+    /// … express …
     pub express_us: f64,
+    /// … and dense, µs.
     pub dense_us: f64,
     /// Maximum distance reported per mode, m.
     pub max_distance_m: f64,
-    /// Desired rotation speed, rpm, and its PWM duty (DESIRED_ROT_FREQ).
+    /// Desired rotation speed, rpm (DESIRED_ROT_FREQ) …
     pub rpm: u16,
+    /// … and its PWM duty.
     pub pwm: u16,
 }
 
@@ -83,6 +87,7 @@ pub struct Emulator {
 }
 
 impl Emulator {
+    /// A device with `cfg`, idle, its motor stopped.
     pub fn new(cfg: EmulatorConfig) -> Self {
         Self {
             cfg,

@@ -17,9 +17,13 @@
 
 use super::rplidar::node::{Node, FULL_TURN_Q6};
 
+/// First byte of every packet.
 pub const HEADER: u8 = 0x54;
+/// Second byte: version 1, 12 points.
 pub const VER_LEN: u8 = 0x2C;
+/// Bytes per packet, CRC included.
 pub const PACKET_SIZE: usize = 47;
+/// Points per packet.
 pub const POINTS: usize = 12;
 /// The line rate, bit/s.
 pub const BAUD: u32 = 230_400;
@@ -42,9 +46,13 @@ pub fn crc8(bytes: &[u8]) -> u8 {
 /// One decoded packet.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Packet {
+    /// Rotation speed, degrees/s.
     pub speed_dps: u16,
+    /// Bearing of the first point, 0.01°.
     pub start_cdeg: u16,
+    /// Bearing of the last point, 0.01°.
     pub end_cdeg: u16,
+    /// The device's timestamp, ms (wraps at 30000).
     pub timestamp_ms: u16,
     /// (distance mm, intensity) per point.
     pub points: [(u16, u8); POINTS],
@@ -70,6 +78,7 @@ impl Packet {
         })
     }
 
+    /// The packet's 47 bytes, CRC included.
     pub fn encode(&self) -> [u8; PACKET_SIZE] {
         let mut b = [0u8; PACKET_SIZE];
         b[0] = HEADER;
@@ -110,6 +119,7 @@ pub struct Ld19Decoder {
 }
 
 impl Ld19Decoder {
+    /// A decoder with nothing buffered.
     pub fn new() -> Self {
         Self::default()
     }

@@ -41,11 +41,19 @@ pub enum RplidarError {
     /// A single response shorter than its type needs.
     #[error("{what} response needs {need} bytes, got {got}")]
     ShortPayload {
+        /// The command answered.
         what: &'static str,
+        /// Bytes its answer needs.
         need: usize,
+        /// Bytes it had.
         got: usize,
     },
     /// A `GET_LIDAR_CONF` answer for another configuration entry than the one asked for.
     #[error("GET_LIDAR_CONF answered entry {got:#x}, asked for {asked:#x}")]
-    ConfMismatch { asked: u32, got: u32 },
+    ConfMismatch {
+        /// The entry asked for.
+        asked: u32,
+        /// The entry answered.
+        got: u32,
+    },
 }

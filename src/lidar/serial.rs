@@ -28,18 +28,25 @@ use tracing::warn;
 /// Why a session with the device ended.
 #[derive(Debug, thiserror::Error)]
 pub enum SerialError {
+    /// The serial device could not be opened.
     #[error("cannot open {path}: {source}")]
     Open {
+        /// The device.
         path: String,
+        /// What serialport said.
         #[source]
         source: serialport::Error,
     },
+    /// Reading or writing the line failed.
     #[error("serial I/O: {0}")]
     Io(#[from] std::io::Error),
+    /// A command got no answer within `answer_timeout` (the command's name).
     #[error("the device did not answer {0} in time")]
     NoAnswer(&'static str),
+    /// GET_HEALTH reports a hardware fault (the device's error code).
     #[error("the device reports health error code {0:#06x}")]
     Unhealthy(u16),
+    /// No revolution within the stall timeout; the session restarts.
     #[error("no revolution for {0:?}")]
     Stalled(Duration),
 }
@@ -47,9 +54,11 @@ pub enum SerialError {
 /// How to reach and drive the device.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SerialConfig {
+    /// The serial device, e.g. `/dev/ttyUSB0`.
     pub path: String,
     /// Line rate, bit/s.
     pub baud: u32,
+    /// Standard, express or dense scans, or the device's typical mode.
     pub scan_mode: ScanMode,
     /// PWM duty for A2/A3 accessory boards, 0..=1023 (Slamtec's default 660).
     pub motor_pwm: u16,
@@ -60,6 +69,7 @@ pub struct SerialConfig {
     pub stall_timeout: Duration,
     /// First and longest wait before reconnecting.
     pub backoff_min: Duration,
+    /// … and longest.
     pub backoff_max: Duration,
     /// Revolutions buffered for a slow reader; the oldest are not kept beyond this (newer
     /// revolutions are dropped and counted while it is full).
@@ -81,8 +91,11 @@ pub struct LidarStats {
 /// A snapshot of [`LidarStats`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LidarCounts {
+    /// Revolutions delivered.
     pub revolutions: u64,
+    /// Revolutions rejected by the integrity checks.
     pub rejected: u64,
+    /// Nodes dropped as implausible (out of angular order), in the current session.
     pub implausible_nodes: u64,
     /// Sessions opened: 1 + reconnects.
     pub sessions: u64,
@@ -104,6 +117,7 @@ impl LidarStats {
             .fetch_max(a.implausible_nodes, Ordering::Relaxed);
     }
 
+    /// The counts now.
     pub fn counts(&self) -> LidarCounts {
         LidarCounts {
             revolutions: self.revolutions.load(Ordering::Relaxed),
@@ -115,6 +129,8 @@ impl LidarStats {
 }
 
 impl SerialConfig {
+    /// `path` at `baud` in `scan_mode`; the rest at its defaults: PWM 660, 1 s answer and 3 s
+    /// stall timeouts, 0.1–5 s backoff, 16 revolutions buffered, the default integrity checks.
     pub fn new(path: &str, baud: u32, scan_mode: ScanMode) -> Self {
         Self {
             path: path.to_string(),

@@ -29,25 +29,43 @@ use std::time::{Duration, Instant};
 /// Why a source string or its stream failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
+    /// The source string does not parse.
     #[error("bad LiDAR source {input:?}: {reason} (expected rplidar:/dev/ttyUSB0[:baud], ld19:/dev/ttyUSB0[:baud], rplidar-capture:FILE, replay:LOG.mcap or csv:SCAN.csv)")]
-    Parse { input: String, reason: String },
+    Parse {
+        /// The string given.
+        input: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A file source could not be read.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
     /// A `csv:` file (perception's scan CSV reader; the message names the file and line).
     #[error(transparent)]
     Csv(#[from] crate::perception::ScanCsvError),
+    /// A `replay:` file is not a readable record.
     #[error("{path}: {source}")]
     Record {
+        /// The file.
         path: PathBuf,
+        /// What the reader found.
         #[source]
         source: crate::record::RecordError,
     },
+    /// A live device sent no revolution within the wait.
     #[error("no revolution from {path} for {waited_s} s")]
-    Silent { path: String, waited_s: u64 },
+    Silent {
+        /// The serial device.
+        path: String,
+        /// How long it was waited for, s.
+        waited_s: u64,
+    },
     /// A live device that cannot be opened at start (missing path, no permission).
     #[error("LiDAR: {0}")]
     Device(#[from] SerialError),
@@ -56,6 +74,7 @@ pub enum SourceError {
 /// What a bounded wait for a revolution gave.
 #[derive(Debug)]
 pub enum Next {
+    /// A revolution (sensor frame).
     Scan(Scan),
     /// Nothing within the wait (a live device only).
     Timeout,
@@ -66,17 +85,25 @@ pub enum Next {
 /// A parsed source string.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LidarSource {
+    /// A live RPLIDAR; without a baud, `lidar.baud`.
     Rplidar {
+        /// The serial device.
         path: String,
+        /// The line rate, bit/s, when the string gives one.
         baud: Option<u32>,
     },
     /// LDROBOT LD19 / LD06; default 230400 baud.
     Ld19 {
+        /// The serial device.
         path: String,
+        /// The line rate, bit/s, when the string gives one.
         baud: Option<u32>,
     },
+    /// Raw serial bytes captured from an RPLIDAR, from the response descriptor on.
     RplidarCapture(PathBuf),
+    /// The scans of an MCAP file (a flight record or a ros2 bag).
     Replay(PathBuf),
+    /// A scan CSV file: one revolution, or several with a `revolution` column.
     Csv(PathBuf),
 }
 
@@ -129,11 +156,16 @@ fn parse_serial(rest: &str) -> Result<(String, Option<u32>), String> {
 
 /// A stream of revolutions.
 pub enum ScanStream {
+    /// A device read on its own thread.
     Live {
+        /// The device's session.
         lidar: SerialLidar,
+        /// Its serial device, for messages.
         path: String,
+        /// How long `next_scan` waits before the device counts as silent.
         wait: Duration,
     },
+    /// The revolutions of a file, read whole.
     Buffered(VecDeque<Scan>),
 }
 

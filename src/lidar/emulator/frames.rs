@@ -8,8 +8,11 @@ use std::collections::VecDeque;
 /// What a scan command streams.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StreamKind {
+    /// SCAN: 5-byte nodes (answer type 0x81).
     Standard,
+    /// EXPRESS_SCAN legacy capsules (0x82).
     Express,
+    /// EXPRESS_SCAN dense capsules (0x85).
     Dense,
 }
 

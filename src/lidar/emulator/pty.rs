@@ -20,12 +20,16 @@ use std::time::{Duration, Instant};
 /// Why the pty emulator could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum PtyError {
+    /// No pseudo-terminal pair could be opened.
     #[error("cannot open a pseudo-terminal pair: {0}")]
     Open(#[from] serialport::Error),
+    /// The pty has no device path to hand to the host.
     #[error("the pseudo-terminal has no path")]
     NoPath,
+    /// Reading or writing the pty failed.
     #[error("pseudo-terminal I/O failed: {0}")]
     Io(#[from] std::io::Error),
+    /// The emulator thread panicked.
     #[error("the emulator thread panicked")]
     Panicked,
 }

@@ -78,8 +78,16 @@ pub struct AssemblyStats {
 /// Why a complete revolution was rejected.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rejection {
-    TooFewPoints { points: usize },
-    Gap { gap_deg: f64 },
+    /// Fewer measurements than `min_points`.
+    TooFewPoints {
+        /// Measurements the revolution held.
+        points: usize,
+    },
+    /// An angular gap wider than `max_gap`.
+    Gap {
+        /// The widest gap, degrees.
+        gap_deg: f64,
+    },
 }
 
 /// Forward angular step from `a` to `b`, Q6 degrees in [0, 360·64).
@@ -98,6 +106,7 @@ pub struct RevolutionAssembler {
     progress_q6: u32,
     /// Nodes too far from the last accepted one, waiting for more to confirm them.
     pending: Vec<(Node, f64)>,
+    /// What was delivered and dropped so far.
     pub stats: AssemblyStats,
     last_rejection: Option<Rejection>,
 }
@@ -108,6 +117,7 @@ impl RevolutionAssembler {
         Self::with_limits(Integrity::default())
     }
 
+    /// With the given integrity checks.
     pub fn with_limits(limits: Integrity) -> Self {
         Self {
             limits,

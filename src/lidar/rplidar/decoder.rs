@@ -14,15 +14,22 @@ pub const MAX_SINGLE_RESPONSE: u32 = 1024;
 /// What the device said.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
+    /// A response descriptor: what follows.
     Descriptor(Descriptor),
+    /// A GET_INFO answer.
     Info(DeviceInfo),
+    /// A GET_HEALTH answer.
     Health(Health),
+    /// A GET_SAMPLERATE answer.
     SampleRate(SampleRate),
+    /// A GET_LIDAR_CONF answer.
     Conf(LidarConf),
     /// A single response (or a stream frame) of a type not decoded here, or too short for
     /// its type.
     Response {
+        /// The descriptor's answer type.
         answer: AnswerType,
+        /// The raw payload.
         payload: Vec<u8>,
     },
     /// One measurement (from a standard node or a capsule sample).
@@ -66,6 +73,7 @@ pub struct Decoder {
     /// descriptor, so a failed check there is a corrupted frame, not misalignment.
     in_step: bool,
     nodes: Vec<Node>,
+    /// What was skipped, dropped or failed its checks so far.
     pub stats: DecoderStats,
 }
 
@@ -84,6 +92,7 @@ enum Step {
 }
 
 impl Decoder {
+    /// A decoder waiting for a descriptor.
     pub fn new() -> Self {
         Self {
             buf: Vec::with_capacity(4096),

@@ -7,17 +7,29 @@ use super::SYNC_A5;
 
 /// Command bytes (LR001 and the SDK's `sl_lidar_cmd.h`).
 pub mod cmd {
+    /// Stop scanning and go idle.
     pub const STOP: u8 = 0x25;
+    /// Reboot the core.
     pub const RESET: u8 = 0x40;
+    /// Standard scan: 5-byte nodes.
     pub const SCAN: u8 = 0x20;
+    /// Scan without waiting for the motor to reach speed.
     pub const FORCE_SCAN: u8 = 0x21;
+    /// Model, firmware, hardware and serial number.
     pub const GET_INFO: u8 = 0x50;
+    /// Health status and error code.
     pub const GET_HEALTH: u8 = 0x52;
+    /// Time per sample in the standard and express modes.
     pub const GET_SAMPLERATE: u8 = 0x59;
+    /// Express or dense scan in a given working mode.
     pub const EXPRESS_SCAN: u8 = 0x82;
+    /// One configuration entry (scan modes, rotation speeds).
     pub const GET_LIDAR_CONF: u8 = 0x84;
+    /// Set the rotation speed in rpm (S-series, newer A-series).
     pub const MOTOR_SPEED_CTRL: u8 = 0xA8;
+    /// Set the motor duty (A2/A3 accessory board).
     pub const SET_MOTOR_PWM: u8 = 0xF0;
+    /// Ask whether an accessory board drives the motor.
     pub const GET_ACC_BOARD_FLAG: u8 = 0xFF;
 }
 
@@ -25,41 +37,58 @@ pub mod cmd {
 /// them explicitly instead of losing sync.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Request {
+    /// `STOP`: end a scan.
     Stop,
+    /// `RESET`: reboot.
     Reset,
+    /// `SCAN`: start a standard scan.
     Scan,
+    /// `FORCE_SCAN`: start a standard scan at any motor speed.
     ForceScan,
+    /// `GET_INFO`: device info.
     GetInfo,
+    /// `GET_HEALTH`: health status.
     GetHealth,
+    /// `GET_SAMPLERATE`: sample times.
     GetSampleRate,
     /// `EXPRESS_SCAN` payload `[working_mode, flags u16 LE, param u16 LE]`; `working_mode` 0
     /// is the legacy express mode, other values are scan-mode ids of GET_LIDAR_CONF.
     ExpressScan {
+        /// 0: legacy express capsules; else a scan-mode id of GET_LIDAR_CONF.
         working_mode: u8,
+        /// Reserved flags (0).
         flags: u16,
+        /// Reserved parameter (0).
         param: u16,
     },
     /// `GET_LIDAR_CONF` payload `[entry u32 LE, extra…]` (extra: the scan-mode id as u16 LE
     /// for per-mode entries).
     GetLidarConf {
+        /// The configuration entry ([`super::response::conf`]).
         entry: u32,
+        /// Entry arguments: the scan-mode id (u16 LE) for per-mode entries, else empty.
         extra: Vec<u8>,
     },
     /// `MOTOR_SPEED_CTRL` (S-series and newer A-series): rotation speed, rpm.
     MotorSpeedCtrl {
+        /// Rotation speed, rpm.
         rpm: u16,
     },
     /// `SET_MOTOR_PWM` (A2/A3 accessory board): duty 0..=1023.
     SetMotorPwm {
+        /// Duty, 0..=1023.
         pwm: u16,
     },
     /// `GET_ACC_BOARD_FLAG`: payload u32 LE (0).
     GetAccBoardFlag {
+        /// The flag word sent (0).
         flag: u32,
     },
     /// Any other command, with its payload if it carried one.
     Other {
+        /// The command byte.
         cmd: u8,
+        /// Its payload, empty for a command without one.
         payload: Vec<u8>,
     },
 }
@@ -183,6 +212,7 @@ pub struct RequestDecoder {
 }
 
 impl RequestDecoder {
+    /// A decoder with nothing buffered.
     pub fn new() -> Self {
         Self::default()
     }

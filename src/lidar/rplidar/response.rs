@@ -25,10 +25,12 @@ pub enum AnswerType {
     UltraCapsuled,
     /// 0x85: dense capsules, 84 bytes each.
     DenseCapsuled,
+    /// Any other answer type byte.
     Other(u8),
 }
 
 impl AnswerType {
+    /// The answer type of a descriptor's last byte.
     pub fn from_byte(b: u8) -> Self {
         match b {
             0x04 => Self::DevInfo,
@@ -43,6 +45,7 @@ impl AnswerType {
         }
     }
 
+    /// The descriptor byte of this answer type.
     pub fn to_byte(self) -> u8 {
         match self {
             Self::DevInfo => 0x04,
@@ -65,6 +68,7 @@ pub struct Descriptor {
     pub length: u32,
     /// Multiple-response mode: a stream of frames follows until STOP.
     pub multiple: bool,
+    /// What the response holds.
     pub answer: AnswerType,
 }
 
@@ -72,6 +76,7 @@ impl Descriptor {
     /// Encoded size, bytes.
     pub const SIZE: usize = 7;
 
+    /// A descriptor for one response of `length` bytes.
     pub fn single(length: u32, answer: AnswerType) -> Self {
         Self {
             length,
@@ -80,6 +85,7 @@ impl Descriptor {
         }
     }
 
+    /// A descriptor for a stream of `length`-byte frames.
     pub fn multiple(length: u32, answer: AnswerType) -> Self {
         Self {
             length,
@@ -88,6 +94,7 @@ impl Descriptor {
         }
     }
 
+    /// The descriptor's 7 bytes.
     pub fn encode(&self) -> [u8; 7] {
         let word = (self.length & 0x3FFF_FFFF) | (u32::from(self.multiple) << 30);
         let l = word.to_le_bytes();
@@ -131,14 +138,20 @@ fn need(what: &'static str, p: &[u8], n: usize) -> Result<(), RplidarError> {
 /// hardware u8, serial [u8; 16]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DeviceInfo {
+    /// Model id.
     pub model: u8,
+    /// Firmware version, minor part.
     pub firmware_minor: u8,
+    /// Firmware version, major part.
     pub firmware_major: u8,
+    /// Hardware revision.
     pub hardware: u8,
+    /// Serial number, 16 raw bytes.
     pub serial: [u8; 16],
 }
 
 impl DeviceInfo {
+    /// Encoded size, bytes.
     pub const SIZE: usize = 20;
 
     /// Firmware version as `major << 8 | minor` (the SDK's convention: 1.24 = 0x0118).
@@ -161,6 +174,7 @@ impl DeviceInfo {
         })
     }
 
+    /// The answer's 20 bytes.
     pub fn encode(&self) -> [u8; 20] {
         let mut b = [0; 20];
         b[..4].copy_from_slice(&[
@@ -177,20 +191,27 @@ impl DeviceInfo {
 /// Device health status byte.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HealthStatus {
+    /// Status 0: working.
     Good,
+    /// Status 1: working, with a warning.
     Warning,
+    /// Status 2: a hardware fault (a RESET may clear it).
     Error,
+    /// Any other status byte.
     Unknown(u8),
 }
 
 /// GET_HEALTH answer (3 bytes): `status u8 (0 good, 1 warning, 2 error), error_code u16 LE`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Health {
+    /// The reported status.
     pub status: HealthStatus,
+    /// The device's error code (0 when good).
     pub error_code: u16,
 }
 
 impl Health {
+    /// Encoded size, bytes.
     pub const SIZE: usize = 3;
 
     /// # Errors
@@ -209,6 +230,7 @@ impl Health {
         })
     }
 
+    /// The answer's 3 bytes.
     pub fn encode(&self) -> [u8; 3] {
         let s = match self.status {
             HealthStatus::Good => 0,
@@ -225,7 +247,9 @@ impl Health {
 /// per sample in each mode, µs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SampleRate {
+    /// Time per sample of a standard scan, µs.
     pub standard_us: u16,
+    /// Time per sample of an express scan, µs.
     pub express_us: u16,
 }
 
@@ -240,6 +264,7 @@ impl SampleRate {
         })
     }
 
+    /// The answer's 4 bytes.
     pub fn encode(&self) -> [u8; 4] {
         let a = self.standard_us.to_le_bytes();
         let b = self.express_us.to_le_bytes();
@@ -272,7 +297,9 @@ pub mod conf {
 /// A GET_LIDAR_CONF answer: `entry u32 LE` echoed, then the value bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LidarConf {
+    /// The entry the answer is for ([`conf`]).
     pub entry: u32,
+    /// The entry's value bytes (little-endian fields).
     pub value: Vec<u8>,
 }
 
@@ -287,6 +314,7 @@ impl LidarConf {
         })
     }
 
+    /// The answer's bytes: the entry, then the value.
     pub fn encode(&self) -> Vec<u8> {
         let mut b = self.entry.to_le_bytes().to_vec();
         b.extend_from_slice(&self.value);
