@@ -72,10 +72,12 @@ impl ColorMap {
         self.at(normalize(value, range))
     }
 
+    /// The colour of the scale's low end.
     pub fn bottom(&self) -> Rgb {
         self.at(0.0)
     }
 
+    /// The colour of the scale's high end.
     pub fn top(&self) -> Rgb {
         self.at(1.0)
     }

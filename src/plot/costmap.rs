@@ -21,6 +21,7 @@ use plotters::prelude::*;
 /// than `nx · ny`) or outside the grid are drawn in the no-data colour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CostmapPicture {
+    /// Title above the map.
     pub title: String,
     /// Centre of the grid and of the view, `[north, east]`, m.
     pub center_ne_m: [f64; 2],
@@ -29,8 +30,11 @@ pub struct CostmapPicture {
     pub extent_m: f64,
     /// Cell side, m.
     pub resolution_m: f64,
+    /// The cost per cell (see the grid convention above).
     pub values: Vec<f64>,
+    /// Columns, west to east.
     pub nx: usize,
+    /// Rows, south to north.
     pub ny: usize,
     /// Fixed colour scale `(low, high)` in the values' unit, so pictures can be compared.
     pub value_range: (f64, f64),
@@ -38,6 +42,7 @@ pub struct CostmapPicture {
     pub value_label: String,
     /// Obstacle segments `(start, end)`, `[north, east]`, m.
     pub segments: Vec<([f64; 2], [f64; 2])>,
+    /// The vehicle's footprint at the pose, drawn over the map.
     pub vehicle: Option<Footprint>,
     /// Image `[width, height]`, px.
     pub size_px: [u32; 2],

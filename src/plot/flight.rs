@@ -14,6 +14,7 @@ use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+/// Fill of the obstacles in the top view.
 pub const OBSTACLE_FILL: Rgb = [160, 160, 160];
 const OBSTACLE_EDGE: Rgb = [95, 95, 95];
 const REFERENCE: Rgb = [90, 90, 90];
@@ -28,29 +29,38 @@ const TOP_VIEW_SHARE: f64 = 0.56;
 /// The first contact: where the vehicle was and what touched.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactMark {
+    /// Where the vehicle was, [north, east], m.
     pub p_ne_m: [f64; 2],
+    /// What touched what (the part and the obstacle).
     pub label: String,
 }
 
 /// What a flight figure shows. Every point is `[north, east]` in the world frame, m.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopView {
+    /// Title above the top view.
     pub title: String,
     /// Obstacles at flight altitude as closed polygons (any orientation, may be non-convex).
     pub obstacles: Vec<Vec<[f64; 2]>>,
+    /// The reference path.
     pub reference_ne_m: Vec<[f64; 2]>,
+    /// The flown path.
     pub flown_ne_m: Vec<[f64; 2]>,
     /// The footprint along the flight with its joint angle α, rad.
     pub footprints: Vec<(Footprint, f64)>,
+    /// Where the flight started.
     pub start_ne_m: Option<[f64; 2]>,
+    /// The goal.
     pub goal_ne_m: Option<[f64; 2]>,
     /// Radius of the goal tolerance circle, m; none drawn when not positive.
     pub goal_tolerance_m: f64,
+    /// The first contact, marked with a red cross.
     pub contact: Option<ContactMark>,
     /// The panel over time; none: the top view alone.
     pub timeline: Option<Timeline>,
     /// The region to show; `None` frames the flight ([`TopView::view_bounds`]).
     pub bounds: Option<Bounds>,
+    /// Space around the framed region, m.
     pub margin_m: f64,
     /// Image `[width, height]`, px.
     pub size_px: [u32; 2],

@@ -11,15 +11,19 @@ use plotters::prelude::*;
 /// The chart type of a top view: x east, y north, m.
 pub type TopChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// Text sizes, px.
+/// Title text, px.
 pub const TITLE_PX: u32 = 26;
+/// Axis titles and legend, px.
 pub const LABEL_PX: u32 = 19;
+/// Tick labels, px.
 pub const TICK_PX: u32 = 16;
-/// Room for the tick labels and axis title below and left of a chart, px.
+/// Room for the tick labels and axis title below a chart …
 pub const X_LABELS_PX: u32 = 58;
+/// … and left of it, px.
 pub const Y_LABELS_PX: u32 = 78;
-/// Width of a colour bar and the room its labels and caption take, px.
+/// Width of a colour bar, px.
 const BAR_W_PX: u32 = 24;
+/// Room a colour bar with its labels and caption takes at the right, px.
 pub const BAR_ROOM_PX: u32 = 130;
 const PAD_PX: u32 = 14;
 
@@ -31,6 +35,7 @@ pub fn font(px: u32) -> TextStyle<'static> {
 /// Where the plotting area of a top view sits in its drawing area, px, and what it shows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
+    /// The region shown, m.
     pub bounds: Bounds,
     /// Plotting area `[x0, y0, x1, y1]` in the drawing area's pixels.
     pub plot_px: [i32; 4],

@@ -31,19 +31,30 @@ pub const MAX_SIDE_PX: u32 = 8192;
 /// Why a figure could not be drawn or saved.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    /// plotters could not draw the figure.
     #[error("drawing failed: {0}")]
     Draw(String),
+    /// The file name ends in neither `.png` nor `.svg`.
     #[error("{file}: unknown picture format (use .png or .svg)")]
-    Format { file: PathBuf },
+    Format {
+        /// The file.
+        file: PathBuf,
+    },
+    /// The PNG encoder failed.
     #[error("{file}: cannot encode PNG: {source}")]
     Encode {
+        /// The file.
         file: PathBuf,
+        /// What the encoder said.
         #[source]
         source: png::EncodingError,
     },
+    /// The file could not be written.
     #[error("{file}: cannot write: {source}")]
     Write {
+        /// The file.
         file: PathBuf,
+        /// What the OS said.
         #[source]
         source: std::io::Error,
     },
@@ -75,8 +86,11 @@ fn clamped(size: [u32; 2]) -> (u32, u32) {
 /// An 8-bit RGB picture in memory (rows top to bottom).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RgbImage {
+    /// Width, px.
     pub width: u32,
+    /// Height, px.
     pub height: u32,
+    /// Row-major RGB bytes, 3 per pixel.
     pub pixels: Vec<u8>,
 }
 

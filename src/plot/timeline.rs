@@ -18,13 +18,17 @@ const CLEARANCE_CAP_M: f64 = 1.0;
 /// Samples of a flight; `t_s`, `joint_rad`, `clearance_m` and `speed_mps` run in step.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Timeline {
+    /// Time of each sample (one per planner cycle), s.
     pub t_s: Vec<f64>,
+    /// Joint angle α, rad.
     pub joint_rad: Vec<f64>,
     /// Footprint clearance to the true obstacles, m (≤ 0: contact; ∞: none near).
     pub clearance_m: Vec<f64>,
+    /// Speed |v|, m/s.
     pub speed_mps: Vec<f64>,
     /// Planner solve times `(t_s, ms)` (wall clock).
     pub solve_ms: Vec<(f64, f64)>,
+    /// Time of the first contact, marked on every panel, s.
     pub contact_t_s: Option<f64>,
 }
 

@@ -8,7 +8,9 @@
 /// A world rectangle `[north_min, north_max] × [east_min, east_max]`, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
+    /// [south, north] edges, m.
     pub north_m: [f64; 2],
+    /// [west, east] edges, m.
     pub east_m: [f64; 2],
 }
 
@@ -98,6 +100,7 @@ impl Bounds {
         }
     }
 
+    /// The centre, [north, east], m.
     pub fn center_ne_m(&self) -> [f64; 2] {
         [
             0.5 * (self.north_m[0] + self.north_m[1]),

@@ -83,7 +83,9 @@ impl<'a> Reader<'a> {
 /// Scan metadata LaserScan needs and `Scan` does not carry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaserScanInfo {
+    /// Shortest valid range, m (`lidar.range_min_m`).
     pub range_min_m: f64,
+    /// Longest valid range, m (`lidar.range_max_m`).
     pub range_max_m: f64,
     /// One revolution, s.
     pub scan_time_s: f64,

@@ -25,9 +25,13 @@ pub enum Channel {
     RosLaserScan,
     /// `foxglove.LaserScan` (JSON).
     LaserScan,
+    /// The vehicle state (JSON).
     State,
+    /// The segments (JSON).
     Segments,
+    /// The plan (JSON).
     Plan,
+    /// The setpoint (JSON).
     Setpoint,
     /// `foxglove.FrameTransform`: map → ned, ned → body, body → lidar.
     Tf,
@@ -44,9 +48,13 @@ pub enum Channel {
 /// What a viewer needs to know of a channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ChannelDef {
+    /// The topic.
     pub topic: &'static str,
+    /// The schema's name (`foxglove.LaserScan`, `sensor_msgs/msg/LaserScan` …).
     pub schema_name: &'static str,
+    /// How the schema is written (`jsonschema`, `ros2msg`).
     pub schema_encoding: &'static str,
+    /// How messages are encoded (`json`, `cdr`).
     pub message_encoding: &'static str,
 }
 
@@ -85,6 +93,7 @@ impl Channel {
         Channel::PlanPoses,
     ];
 
+    /// The channel's topic, schema and encodings.
     pub fn def(self) -> ChannelDef {
         match self {
             Channel::Scan => ros2(topic::SCAN, "morphoplan_msgs/msg/Scan"),
@@ -126,7 +135,9 @@ impl Channel {
 /// One message: its channel and encoded bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Message {
+    /// The channel it goes on.
     pub channel: Channel,
+    /// The encoded message.
     pub data: Vec<u8>,
 }
 
@@ -146,6 +157,7 @@ pub struct CycleEncoder {
 }
 
 impl CycleEncoder {
+    /// An encoder for `cfg`'s vehicle and LiDAR mount.
     pub fn new(cfg: &Config) -> Self {
         let l = &cfg.lidar;
         Self {
@@ -229,6 +241,7 @@ impl CycleEncoder {
         ]
     }
 
+    /// The setpoint.
     pub fn setpoint(&self, s: &SetpointRecord) -> Message {
         to_json(Channel::Setpoint, s)
     }

@@ -24,9 +24,13 @@ const DEFAULT_ALTITUDE_M: f64 = 1.0;
 pub struct LoggedCycle {
     /// Log time of the scan (monotonic receive time), s.
     pub t_s: f64,
+    /// The revolution (sensor frame, clockwise).
     pub scan: Scan,
+    /// The state the cycle planned from (or the assumed hover).
     pub state: StateRecord,
+    /// The segments recorded for the cycle.
     pub segments: Option<SegmentsRecord>,
+    /// The plan recorded for the cycle.
     pub plan: Option<PlanRecord>,
 }
 
@@ -37,6 +41,7 @@ pub struct FlightLog {
     pub config_toml: Option<String>,
     /// The `reference` metadata's waypoints [north, east, altitude], m, when present.
     pub waypoints_m: Option<Vec<[f64; 3]>>,
+    /// The cycles, in log-time order.
     pub cycles: Vec<LoggedCycle>,
     /// The file ended before its closing magic.
     pub truncated: bool,
@@ -154,6 +159,7 @@ impl FlightLog {
     }
 
     /// Groups records (as [`RecordReader`] yields them) into cycles.
+    /// `truncated`: the file had no footer.
     pub fn from_records<I>(records: I, truncated: bool) -> Self
     where
         I: IntoIterator<Item = Result<Record, RecordError>>,

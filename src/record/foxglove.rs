@@ -2,7 +2,7 @@
 //! encoding `json`), as the Foxglove app reads them from an MCAP file or a live connection:
 //! `foxglove.LaserScan`, `foxglove.FrameTransform`, `foxglove.PosesInFrame` and
 //! `foxglove.SceneUpdate`. Field names and meanings follow Foxglove's published schema
-//! reference; the JSON Schema texts that describe them are in [`super::foxglove_schema`].
+//! reference; the JSON Schema texts that describe them are in `foxglove_schema`.
 //!
 //! Frames (docs/ARCHITECTURE.md §3): `map` is the z-up display root (x east, y north,
 //! z up, as ROS's REP 103 map frame), `ned` the world frame (x north, y east, z down), `body`
@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize};
 /// A time (`sec`, `nsec`) since the record's epoch (the monotonic start of the run).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct Time {
+    /// Whole seconds.
     pub sec: u32,
+    /// Nanoseconds past `sec`, < 10⁹.
     pub nsec: u32,
 }
 
@@ -35,6 +37,7 @@ impl Time {
         }
     }
 
+    /// The time in seconds.
     pub fn to_s(self) -> f64 {
         f64::from(self.sec) + f64::from(self.nsec) * 1e-9
     }
@@ -43,14 +46,20 @@ impl Time {
 /// A duration (`lifetime` of a scene entity; zero: until replaced).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 pub struct Duration {
+    /// Whole seconds.
     pub sec: i32,
+    /// Nanoseconds past `sec`, < 10⁹.
     pub nsec: u32,
 }
 
+/// A point or a vector in the message's frame, m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Vector3 {
+    /// x in the frame, m.
     pub x: f64,
+    /// y in the frame, m.
     pub y: f64,
+    /// z in the frame, m.
     pub z: f64,
 }
 
@@ -67,9 +76,13 @@ impl From<[f64; 3]> for Vector3 {
 /// A unit quaternion (x, y, z, w).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
+    /// Vector part, x.
     pub x: f64,
+    /// Vector part, y.
     pub y: f64,
+    /// Vector part, z.
     pub z: f64,
+    /// Scalar part.
     pub w: f64,
 }
 
@@ -80,6 +93,7 @@ impl Default for Quaternion {
 }
 
 impl Quaternion {
+    /// No rotation.
     pub const IDENTITY: Self = Self {
         x: 0.0,
         y: 0.0,
@@ -142,18 +156,25 @@ impl Quaternion {
     }
 }
 
+/// A position and an orientation in the message's frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Pose {
+    /// Origin of the pose in the frame, m.
     pub position: Vector3,
+    /// Rotation from the pose's axes to the frame's.
     pub orientation: Quaternion,
 }
 
 /// RGBA, each in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Color {
+    /// Red.
     pub r: f64,
+    /// Green.
     pub g: f64,
+    /// Blue.
     pub b: f64,
+    /// Opacity (1: opaque).
     pub a: f64,
 }
 
@@ -161,13 +182,20 @@ pub struct Color {
 /// counter-clockwise about the frame's z. An invalid return is `null` (a NaN range).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LaserScan {
+    /// Time of the scan.
     pub timestamp: Time,
+    /// The frame the scan is in (`lidar`).
     pub frame_id: String,
+    /// Origin and orientation of the scan in `frame_id` (identity: the frame's own).
     #[serde(default)]
     pub pose: Pose,
+    /// Bearing of the first range, rad, counter-clockwise about z.
     pub start_angle: f64,
+    /// Bearing of the last range, rad.
     pub end_angle: f64,
+    /// One range per bearing, m; `None` (JSON `null`) for an invalid return.
     pub ranges: Vec<Option<f64>>,
+    /// One intensity per range (the device's quality), or empty.
     #[serde(default)]
     pub intensities: Vec<f64>,
 }
@@ -175,35 +203,47 @@ pub struct LaserScan {
 /// `foxglove.FrameTransform`: the pose of `child_frame_id` in `parent_frame_id`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrameTransform {
+    /// Time the transform holds from.
     pub timestamp: Time,
+    /// The frame the child is posed in.
     pub parent_frame_id: String,
+    /// The frame being posed.
     pub child_frame_id: String,
+    /// Origin of the child in the parent, m.
     pub translation: Vector3,
+    /// Rotation from the child's axes to the parent's.
     pub rotation: Quaternion,
 }
 
 /// `foxglove.PosesInFrame`: a timestamped array of poses.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PosesInFrame {
+    /// Time of the poses.
     pub timestamp: Time,
+    /// The frame the poses are in.
     pub frame_id: String,
+    /// The poses, in order (the plan's nodes).
     pub poses: Vec<Pose>,
 }
 
 /// `foxglove.SceneUpdate`: entities to add or replace (same `id` replaces).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SceneUpdate {
+    /// Entities to delete first (always empty here).
     pub deletions: Vec<Deletion>,
+    /// Entities to add or replace.
     pub entities: Vec<SceneEntity>,
 }
 
 /// `foxglove.SceneEntityDeletion` (never sent: entities are replaced by id).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Deletion {
+    /// Time of the deletion.
     pub timestamp: Time,
     /// 0: the entity with `id`, 1: all.
     #[serde(rename = "type")]
     pub kind: u8,
+    /// Id of the entity to delete (with `kind` 0).
     pub id: String,
 }
 
@@ -213,19 +253,33 @@ type None0 = [(); 0];
 /// `foxglove.SceneEntity`: lines and cylinders in one frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SceneEntity {
+    /// Time the entity is shown from.
     pub timestamp: Time,
+    /// The frame its primitives are in.
     pub frame_id: String,
+    /// Its id: an entity with the same id replaces it.
     pub id: String,
+    /// How long it is shown; zero: until replaced.
     pub lifetime: Duration,
+    /// Whether it moves with its frame afterwards (false: fixed where first drawn).
     pub frame_locked: bool,
+    /// Free key–value annotations (none sent).
     pub metadata: Vec<KeyValuePair>,
+    /// Arrows (never sent).
     pub arrows: None0,
+    /// Cubes (never sent).
     pub cubes: None0,
+    /// Spheres (never sent).
     pub spheres: None0,
+    /// Cylinders: the prop discs.
     pub cylinders: Vec<CylinderPrimitive>,
+    /// Lines: segments and arms.
     pub lines: Vec<LinePrimitive>,
+    /// Triangles (never sent).
     pub triangles: None0,
+    /// Texts (never sent).
     pub texts: None0,
+    /// Models (never sent).
     pub models: None0,
 }
 
@@ -251,39 +305,55 @@ impl SceneEntity {
     }
 }
 
+/// One annotation of a scene entity.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct KeyValuePair {
+    /// Its name.
     pub key: String,
+    /// Its value.
     pub value: String,
 }
 
 /// `foxglove.CylinderPrimitive`: `size` is the bounding box (x, y diameters, z height).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CylinderPrimitive {
+    /// Centre and orientation of the cylinder.
     pub pose: Pose,
+    /// Bounding box: x and y diameters, z height, m.
     pub size: Vector3,
+    /// Bottom radius as a fraction of `size` (1: a cylinder).
     pub bottom_scale: f64,
+    /// Top radius as a fraction of `size` (1: a cylinder).
     pub top_scale: f64,
+    /// Fill colour.
     pub color: Color,
 }
 
 /// `foxglove.LinePrimitive`; `kind` 0 strip, 1 loop, 2 list (pairs of points).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LinePrimitive {
+    /// [`LINE_STRIP`], 1 (loop) or [`LINE_LIST`].
     #[serde(rename = "type")]
     pub kind: u8,
+    /// Origin and orientation of the points.
     pub pose: Pose,
     /// World units (m) unless `scale_invariant` (then px).
     pub thickness: f64,
+    /// Whether `thickness` is in pixels rather than metres.
     pub scale_invariant: bool,
+    /// The points, in the pose's axes, m.
     pub points: Vec<Vector3>,
+    /// Colour of the whole line, unless `colors` is given.
     pub color: Color,
+    /// One colour per point, or empty for `color`.
     pub colors: Vec<Color>,
+    /// Indices into `points` to draw, or empty for all in order.
     pub indices: Vec<u32>,
 }
 
-/// Line kinds of [`LinePrimitive::kind`].
+/// [`LinePrimitive::kind`]: one line through the points in order.
 pub const LINE_STRIP: u8 = 0;
+/// [`LinePrimitive::kind`]: pairs of points, each pair one line.
 pub const LINE_LIST: u8 = 2;
 
 #[cfg(test)]

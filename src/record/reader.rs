@@ -27,39 +27,61 @@ const READ_MAX: usize = 1 << 20;
 pub enum Record {
     /// The exact revolution (`/morphoplan/scan`, `morphoplan_msgs/msg/Scan`).
     Scan {
+        /// Log time, s.
         log_time_s: f64,
+        /// The revolution (sensor frame, clockwise).
         scan: Scan,
     },
     /// A LaserScan on `topic` (`sensor_msgs/msg/LaserScan` or `foxglove.LaserScan`) as a
     /// clockwise scan: evenly spread bearings, f32 precision for the ROS message.
     LaserScan {
+        /// Log time, s.
         log_time_s: f64,
+        /// The channel it came on.
         topic: String,
+        /// The scan converted to the sensor frame, clockwise.
         scan: Scan,
     },
+    /// The vehicle state a cycle planned from (`/morphoplan/state`).
     State {
+        /// Log time, s.
         log_time_s: f64,
+        /// The state.
         state: StateRecord,
     },
+    /// The segments of a cycle (`/morphoplan/segments`).
     Segments {
+        /// Log time, s.
         log_time_s: f64,
+        /// The segments.
         segments: SegmentsRecord,
     },
+    /// The plan of a cycle (`/morphoplan/plan`).
     Plan {
+        /// Log time, s.
         log_time_s: f64,
+        /// The plan.
         plan: PlanRecord,
     },
+    /// The setpoint a cycle sent (`/morphoplan/setpoint`).
     Setpoint {
+        /// Log time, s.
         log_time_s: f64,
+        /// The setpoint.
         setpoint: SetpointRecord,
     },
+    /// A Metadata record (`config`, `reference`).
     Metadata {
+        /// Its name.
         name: String,
+        /// Its key–value entries.
         entries: Vec<(String, String)>,
     },
     /// A message on a channel this reader does not decode.
     Other {
+        /// Log time, s.
         log_time_s: f64,
+        /// The channel it came on.
         topic: String,
     },
 }
@@ -67,9 +89,11 @@ pub enum Record {
 /// A channel as declared in the file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ChannelInfo {
+    /// The topic.
     pub topic: String,
     /// Empty when the channel has no schema.
     pub schema_name: String,
+    /// How messages are encoded (`cdr`, `json`).
     pub message_encoding: String,
 }
 

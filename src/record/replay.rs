@@ -31,11 +31,13 @@ pub enum Budget {
 /// How a new plan differs from the recorded one, over the common nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PlanDiff {
-    /// Largest and mean 3-D position difference over the horizon, m.
+    /// Largest 3-D position difference over the common nodes, m.
     pub position_max_m: f64,
+    /// Mean 3-D position difference over the common nodes, m.
     pub position_mean_m: f64,
-    /// Largest joint-angle α and yaw ψ difference, rad.
+    /// Largest joint-angle α difference, rad.
     pub joint_max_rad: f64,
+    /// Largest yaw ψ difference, rad.
     pub yaw_max_rad: f64,
 }
 
@@ -46,10 +48,15 @@ pub struct CycleReport {
     pub t_s: f64,
     /// New status (`rejected: …` when the planner refused the input).
     pub status: String,
+    /// The recorded status, when the record has a plan for the cycle.
     pub recorded_status: Option<String>,
+    /// SQP iterations of the new solve.
     pub sqp_iterations: usize,
+    /// Wall-clock time of the new solve, ms.
     pub solve_ms: f64,
+    /// Segments the new extraction found.
     pub segments: usize,
+    /// Segments the record holds for the cycle.
     pub recorded_segments: Option<usize>,
     /// The new segments equal the recorded ones exactly.
     pub segments_identical: Option<bool>,
@@ -60,33 +67,48 @@ pub struct CycleReport {
 /// The whole replay at a glance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplaySummary {
+    /// Cycles replayed.
     pub cycles: usize,
+    /// The file was cut short (no footer): replayed up to the cut.
     pub truncated: bool,
+    /// Records skipped as unreadable, and scans skipped at the cut.
     pub skipped_records: usize,
+    /// Median solve time, ms.
     pub solve_ms_p50: f64,
+    /// 99th-percentile solve time, ms.
     pub solve_ms_p99: f64,
+    /// Longest solve, ms.
     pub solve_ms_max: f64,
+    /// Mean SQP iterations per cycle.
     pub sqp_iterations_mean: f64,
+    /// Most SQP iterations in one cycle.
     pub sqp_iterations_max: usize,
     /// Count of each new status (detail after `:` dropped).
     pub statuses: BTreeMap<String, usize>,
+    /// Cycles with both a new and a recorded plan.
     pub plans_compared: usize,
-    /// Over all compared cycles: the largest position difference, the mean of the per-cycle
-    /// means, and the largest joint difference.
+    /// Largest position difference over all compared cycles, m.
     pub plan_position_diff_max_m: f64,
+    /// Mean over the compared cycles of their mean position difference, m.
     pub plan_position_diff_mean_m: f64,
+    /// Largest joint-angle difference over all compared cycles, rad.
     pub plan_joint_diff_max_rad: f64,
-    /// Cycles whose segments differ from the recorded ones (any way), and whose count does.
+    /// Cycles whose segments differ from the recorded ones in any way.
     pub segments_differing_cycles: usize,
+    /// Cycles whose segment count differs from the record's.
     pub segment_count_differing_cycles: usize,
+    /// Largest difference in segment count, over all cycles.
     pub segment_count_diff_max: usize,
 }
 
 /// The full report (`replay --json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplayReport {
+    /// The whole replay at a glance.
     pub summary: ReplaySummary,
+    /// What the reader had to skip or assume (cut file, no states), for the user.
     pub notes: Vec<String>,
+    /// Every cycle, in order.
     pub cycles: Vec<CycleReport>,
 }
 

@@ -14,9 +14,13 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 /// Frame names (see [`super::foxglove`]).
 pub mod frame {
+    /// The z-up display root: x east, y north, z up.
     pub const MAP: &str = "map";
+    /// The world frame: x north, y east, z down.
     pub const NED: &str = "ned";
+    /// The vehicle's configuration frame (FRD), at the state.
     pub const BODY: &str = "body";
+    /// The sensor, ROS convention: x forward, y left, z up.
     pub const LIDAR: &str = "lidar";
 }
 

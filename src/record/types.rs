@@ -8,14 +8,17 @@ use serde::{Deserialize, Serialize};
 pub struct StateRecord {
     /// State time (monotonic, s).
     pub t_s: f64,
+    /// Position (north, east, down), m.
     pub position_ned_m: [f64; 3],
+    /// Velocity (north, east, down), m/s.
     pub velocity_ned_mps: [f64; 3],
     /// Roll φ, pitch θ, yaw ψ (configuration frame), rad.
     pub euler_rad: [f64; 3],
     /// Body rates p, q, r (FRD), rad/s.
     pub body_rates_radps: [f64; 3],
-    /// Joint angle α, rad, and its rate, rad/s.
+    /// Joint angle α, rad.
     pub joint_rad: f64,
+    /// Joint rate α̇, rad/s.
     pub joint_rate_radps: f64,
 }
 
@@ -24,6 +27,7 @@ pub struct StateRecord {
 pub struct SegmentsRecord {
     /// Stamp of the scan they came from (monotonic, s).
     pub t_s: f64,
+    /// The segments, as perception returned them (nearest first).
     pub segments: Vec<Segment>,
 }
 
@@ -32,24 +36,34 @@ pub struct SegmentsRecord {
 pub struct PlanRecord {
     /// Time of x_0 (monotonic, s); node k is at t_s + k·dt_s.
     pub t_s: f64,
+    /// Stage length, s.
     pub dt_s: f64,
+    /// Node positions (north, east, down), m.
     pub position_ned_m: Vec<[f64; 3]>,
+    /// Node yaw ψ (configuration frame), rad.
     pub yaw_rad: Vec<f64>,
+    /// Node joint angle α, rad.
     pub joint_rad: Vec<f64>,
-    /// Solver status (`Converged`, `MaxIterations`, …) and solve time, s.
+    /// Solver status (`Converged`, `MaxIterations`, …).
     pub status: String,
+    /// Wall-clock solve time, s.
     pub solve_time_s: f64,
 }
 
 /// One setpoint sent to the autopilot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SetpointRecord {
+    /// Time the setpoint is for (monotonic, s).
     pub t_s: f64,
+    /// Position (north, east, down), m.
     pub position_ned_m: [f64; 3],
+    /// Velocity feed-forward (north, east, down), m/s.
     pub velocity_ned_mps: [f64; 3],
+    /// Acceleration feed-forward (north, east, down), m/s².
     pub acceleration_ned_mps2: [f64; 3],
     /// Yaw in the configuration frame ψ, rad (the autopilot gets ψ + factor·α).
     pub yaw_rad: f64,
+    /// Joint angle α commanded, rad.
     pub joint_rad: f64,
 }
 
