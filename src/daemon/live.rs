@@ -57,9 +57,13 @@ pub(crate) struct Shared {
 /// The live view's counters.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LiveStats {
+    /// Clients connected now.
     pub clients: usize,
+    /// Clients that completed the handshake since the start.
     pub served: u64,
+    /// Cycles not published because the publisher was behind.
     pub dropped_cycles: u64,
+    /// Messages clients missed because they read too slowly.
     pub lagged_messages: u64,
 }
 
@@ -198,6 +202,7 @@ impl LiveView {
         self.shared.dropped.load(Ordering::Relaxed)
     }
 
+    /// The counters so far.
     pub fn stats(&self) -> LiveStats {
         let s = &self.shared;
         LiveStats {

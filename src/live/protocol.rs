@@ -66,8 +66,11 @@ pub fn advertise(channels: impl IntoIterator<Item = LiveChannel>) -> String {
 /// Severity of a `status` message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Level {
+    /// For information.
     Info = 0,
+    /// A request was not followed; the connection goes on.
     Warning = 1,
+    /// Something the client sent cannot be used at all.
     Error = 2,
 }
 
@@ -111,7 +114,9 @@ pub struct Subscription {
 /// A client operation.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ClientOp {
+    /// `subscribe`: start sending these channels, addressed by these ids.
     Subscribe(Vec<Subscription>),
+    /// `unsubscribe`: stop these subscription ids.
     Unsubscribe(Vec<u32>),
     /// A well-formed operation of the protocol this server does not offer (client publishing,
     /// parameters, services …): named, to answer with a status.
@@ -121,12 +126,20 @@ pub enum ClientOp {
 /// Why a client's text message was not an operation.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ProtocolError {
+    /// The text does not parse as JSON (the parser's message).
     #[error("not a JSON object: {0}")]
     NotJson(String),
+    /// A JSON value without a string `op` field.
     #[error("no string \"op\" field")]
     NoOp,
+    /// An operation whose fields do not fit the protocol.
     #[error("{op}: {what}")]
-    Malformed { op: String, what: String },
+    Malformed {
+        /// The operation.
+        op: String,
+        /// What does not fit (the parser's message).
+        what: String,
+    },
 }
 
 #[derive(Deserialize)]

@@ -8,7 +8,9 @@ use super::LiveChannel;
 /// A status reply to the client.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Reply {
+    /// How serious.
     pub level: Level,
+    /// Why the request was not followed, for the client's user.
     pub message: String,
 }
 
@@ -34,6 +36,7 @@ pub struct Session {
 }
 
 impl Session {
+    /// A client that subscribes to nothing yet.
     pub fn new() -> Self {
         Self::default()
     }

@@ -24,27 +24,35 @@ pub struct LinkStatus {
     pub phase: String,
     /// `OFFBOARD` or `main mode N`; null before the autopilot was heard.
     pub autopilot_mode: Option<String>,
+    /// Whether the autopilot says it is armed; null before it was heard.
     pub armed: Option<bool>,
+    /// Whether the autopilot says the vehicle is on the ground, when it says.
     pub landed: Option<bool>,
-    /// Ages of the newest autopilot HEARTBEAT, telemetry and LiDAR revolution, s.
+    /// Age of the newest autopilot HEARTBEAT, s.
     pub heartbeat_age_s: Option<f64>,
+    /// Age of the newest position and attitude telemetry, s.
     pub telemetry_age_s: Option<f64>,
+    /// Age of the newest LiDAR revolution, s.
     pub scan_age_s: Option<f64>,
-    /// The vehicle's position (NED, m) and joint angle α (rad) while telemetry is fresh.
+    /// The vehicle's position (NED, m) while telemetry is fresh.
     pub position_ned_m: Option<[f64; 3]>,
+    /// The joint angle α (rad) while telemetry is fresh.
     pub joint_rad: Option<f64>,
     /// Setpoints sent per second over the last status period.
     pub setpoint_rate_hz: Option<f64>,
-    /// Planner cycles so far, the last one's solve time, ms, and status.
+    /// Planner cycles so far.
     pub cycles: u64,
+    /// The last cycle's solve time, ms.
     pub last_solve_ms: Option<f64>,
+    /// The last cycle's planner status (`Converged`, `Fallback: …`, `rejected: …`).
     pub plan_status: Option<String>,
     /// The autopilot's address once locked.
     pub peer: Option<String>,
-    /// Ignored traffic: datagrams from other addresses, messages from other systems,
-    /// datagrams without MAVLink.
+    /// Ignored datagrams from other addresses.
     pub foreign_datagrams: u64,
+    /// Ignored messages from other systems.
     pub foreign_messages: u64,
+    /// Ignored datagrams without MAVLink.
     pub garbage_datagrams: u64,
     /// Cycles the live view did not publish because its publisher was behind.
     pub live_dropped: u64,

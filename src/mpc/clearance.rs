@@ -1,7 +1,7 @@
 //! Footprint clearance constraints: every prop disc of the planned footprint keeps
 //! `prop radius + margin` from the obstacle segments the LiDAR has seen.
 //!
-//! The paper's obstacle cost J_o (Eq. obstacle cost) is a penalty only: the tracking terms can
+//! The paper's obstacle cost J_o (Eq. 11) is a penalty only: the tracking terms can
 //! pull a plan through a pillar. These rows make collision-freedom of the plan a constraint.
 //! For stage k = 1 … N and prop disc i with centre c_i(x_k) = p + R(ψ)·b_i(α) (b_i the rotor
 //! position in the body frame, [`crate::model::footprint::rotor_positions_body_m`]), and each of
@@ -44,7 +44,9 @@ pub struct ClearanceParams {
 /// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Row {
+    /// h − r_prop − margin at the linearization point, m.
     pub value: f64,
+    /// ∂/∂(north, east, ψ, α) of the value.
     pub grad: [f64; 4],
 }
 
@@ -142,6 +144,7 @@ fn discs(prm: &VehicleParams, x: &State) -> Discs {
 }
 
 impl Clearance {
+    /// Rows for `prm`'s prop discs under `params`; buffers for 64 segments to start.
     pub fn new(params: ClearanceParams, prm: &VehicleParams) -> Self {
         Self {
             params,
@@ -151,6 +154,7 @@ impl Clearance {
         }
     }
 
+    /// The margin, row counts and penalty in use.
     pub fn params(&self) -> &ClearanceParams {
         &self.params
     }
