@@ -421,3 +421,61 @@ fn a_settled_solve_flies_the_same_as_a_converged_one() {
         }
     }
 }
+
+/// States of a level vehicle at hover thrust drifting east under a steady push, every 0.1 s.
+fn pushed_states(push_e_mps2: f64, cycles: usize) -> Vec<(f64, State)> {
+    (0..cycles)
+        .map(|k| {
+            let t = 0.1 * k as f64;
+            let mut x = hover_state([0.0, 0.5 * push_e_mps2 * t * t, -1.0], 0.0);
+            x[ix::VE] = push_e_mps2 * t;
+            (t, x)
+        })
+        .collect()
+}
+
+#[test]
+fn a_steady_push_is_fed_forward_against_itself_and_the_setpoint_carries_it() {
+    // GIVEN a level hovering vehicle that accelerates east at 0.6 m/s² (a push: its thrust
+    // points straight up), seen by the planner at 10 Hz for 2 s
+    let wps = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
+    let mut planner = Planner::new(&config(10));
+    let mut last = None;
+    for (t, x) in pushed_states(0.6, 21) {
+        last = Some(plan(&mut planner, x, &[], &wps, t));
+    }
+    let out = last.expect("planned");
+    // THEN the plan's feed-forward opposes the push (time constant 0.3 s: settled after 2 s)
+    let ff = out.plan.feedforward_ned_mps2;
+    assert!(
+        (ff[1] + 0.6).abs() < 0.01 && ff[0].abs() < 1e-9 && ff[2] == 0.0,
+        "{ff:?}"
+    );
+    // AND the setpoint sent to the follower is the plan's own slope plus it
+    let t = out.plan.t_s[0] + 0.05;
+    let sp = morphoplan::link::setpoint::sample(&out.plan, t);
+    let slope = (out.plan.x[1][ix::VE] - out.plan.x[0][ix::VE]) / 0.1;
+    assert!((sp.a_ned_mps2[1] - (slope + ff[1])).abs() < 1e-9, "{sp:?}");
+
+    // WHEN the estimate is switched off THEN nothing is fed forward
+    let mut cfg = config(10);
+    cfg.mpc.disturbance_feedforward = false;
+    let mut planner = Planner::new(&cfg);
+    for (t, x) in pushed_states(0.6, 5) {
+        let out = plan(&mut planner, x, &[], &wps, t);
+        assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
+    }
+}
+
+#[test]
+fn reset_forgets_the_push() {
+    let wps = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
+    let mut planner = Planner::new(&config(10));
+    for (t, x) in pushed_states(0.6, 10) {
+        plan(&mut planner, x, &[], &wps, t);
+    }
+    planner.reset();
+    let x = hover_state([0.0, 0.0, -1.0], 0.0);
+    let out = plan(&mut planner, x, &[], &wps, 5.0);
+    assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
+}

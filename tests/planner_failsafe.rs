@@ -455,3 +455,111 @@ fn an_iterate_stopped_by_the_budget_with_large_defects_is_not_flown() {
     assert!(is_qp_failed(&out.status), "{:?}", out.status);
     assert_flies_shifted(&cfg, &out, &prev, 1, &x0, t);
 }
+
+/// Distance from `p` to the segment a–b, m (independent of the planner's slab geometry).
+fn point_segment_m(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+}
+
+#[test]
+fn the_braking_plan_holds_a_point_clear_of_the_wall_it_drifts_towards() {
+    // GIVEN a wall 0.05 m east of the folded vehicle's prop discs (at the 0.05 m margin), the
+    // vehicle moving east towards it at 0.3 m/s (braking at 0.8 m/s² ends 0.056 m further
+    // east, its rotors past the wall), and a solve that fails: no previous plan, so it brakes
+    let cfg = config();
+    let margin = cfg.safety.clearance_margin_m;
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let (a, b) = ([-2.0, 0.3], [3.0, 0.3]);
+    let wall = [morphoplan::perception::Segment {
+        start_m: a,
+        end_m: b,
+        cluster: 0,
+    }];
+    let rotor_e = |x: &State| {
+        morphoplan::model::footprint::Footprint::at(&prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA])
+            .rotors_m
+    };
+    let mut x0 = unrecoverable(&hover_state([0.0, 0.0, -1.2], 0.0), [0.0, 0.3, 0.0]);
+    let east_offset = rotor_e(&x0).iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    x0[ix::PE] = 0.3 - prm.prop_radius_m - 0.05 - east_offset;
+    let mut p = Planner::new(&cfg);
+    let clock = FakeClock::new(0.0);
+    let out = p
+        .step(&PlannerInput {
+            state: x0,
+            segments: &wall,
+            reference: &WAYPOINTS,
+            time_s: 0.0,
+            clock: &clock,
+        })
+        .expect("valid input");
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    // THEN every node after the measured state keeps every prop disc prop radius + margin
+    // from the wall, north, yaw and joint as braking left them, and it stops and holds
+    for (k, x) in out.plan.x.iter().enumerate().skip(1) {
+        let clear = rotor_e(x)
+            .iter()
+            .map(|r| point_segment_m(*r, a, b) - prm.prop_radius_m)
+            .fold(f64::INFINITY, f64::min);
+        assert!(clear >= margin - 1e-6, "stage {k}: clearance {clear}");
+        assert_eq!(
+            (x[ix::PN], x[ix::YAW], x[ix::ALPHA]),
+            (0.0, 0.0, FOLDED_RAD),
+            "stage {k}"
+        );
+    }
+    let n = out.plan.x.len() - 1;
+    assert_eq!(out.plan.x[n][ix::VE], 0.0, "at rest at the end");
+    assert!((out.plan.x[n][ix::PE] - out.plan.x[n - 1][ix::PE]).abs() < 1e-12);
+}
+
+/// The first cycle of a planner whose every QP fails (Clarabel's cap of 5 iterations is too
+/// few), from `x0` with no segments: the braking plan at once.
+fn braking_plan_from(x0: State, reaction_s: f64) -> PlannerOutput {
+    let mut cfg = config();
+    cfg.mpc.qp_max_iterations = 5;
+    cfg.safety.brake_reaction_s = reaction_s;
+    let out = step(&mut Planner::new(&cfg), x0, 0.0);
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    out
+}
+
+#[test]
+fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
+    // GIVEN a vehicle at 0.6 m/s east, rolled so its thrust accelerates it east at 2.2 m/s²
+    // (g tan φ), when the braking plan takes over
+    let g = Config::default().vehicle.gravity_mps2;
+    let (v0, a0, tau) = (0.6, 2.2, 0.3);
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[ix::VE] = v0;
+    x0[ix::ROLL] = (a0 / g).atan();
+    // WHEN it brakes with a reaction time of 0.3 s
+    let out = braking_plan_from(x0, tau);
+    // THEN (one dimension: the tilt term a₀(1 − t/τ) and −a_b against the velocity) it gains
+    // speed until the tilt has faded, then brakes to a stop: at τ,
+    // v = v₀ − a_b τ + a₀ τ/2 and p = v₀ τ − a_b τ²/2 + a₀ τ²/3, then v²/(2 a_b) more
+    let v_tau = v0 - DECEL_MPS2 * tau + a0 * tau / 2.0;
+    let p_tau = v0 * tau - 0.5 * DECEL_MPS2 * tau * tau + a0 * tau * tau / 3.0;
+    let stop = p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2);
+    let last = out.plan.x.last().expect("nodes");
+    assert!(
+        (last[ix::PE] - stop).abs() < 1e-4,
+        "{} vs {stop}",
+        last[ix::PE]
+    );
+    assert!(last[ix::VE].abs() < 1e-9 && last[ix::PN].abs() < 1e-12);
+    let k = (tau / 0.1).round() as usize;
+    assert!(
+        (out.plan.x[k][ix::VE] - v_tau).abs() < 1e-4,
+        "{:?}",
+        out.plan.x[k]
+    );
+    // AND with no reaction time it stops v₀²/(2 a_b) on, 0.2 m short of that
+    let out = braking_plan_from(x0, 0.0);
+    let last = out.plan.x.last().expect("nodes");
+    let instant = v0 * v0 / (2.0 * DECEL_MPS2);
+    assert!((last[ix::PE] - instant).abs() < 1e-9, "{}", last[ix::PE]);
+    assert!(stop - instant > 0.2);
+}

@@ -78,6 +78,7 @@ fn run_records() -> Vec<Record> {
             joint_rad: vec![0.7; 26],
             status: "Converged".into(),
             solve_time_s: 0.004,
+            feedforward_ned_mps2: [-0.2, 0.1, 0.0],
         };
         out.push(Record::Plan {
             log_time_s: t,

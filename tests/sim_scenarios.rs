@@ -146,12 +146,9 @@ macro_rules! degraded_test {
     };
 }
 
-// Known shortfall (issue 11, open): under 0.3–0.5 m/s² gusts about one narrow_window flight
-// in eight (seed 3 here) drifts into the slot's side while the warm solve runs out of
-// iterations, and the obstacle-blind braking plan then holds it there. Run with
-// `cargo test --release --test sim_scenarios -- --ignored`.
+// Without the disturbance feed-forward (`mpc.disturbance_feedforward = false`) seed 3 drifts
+// into narrow_window's slot side, 0.16 m deep: this test guards the estimate and its sign.
 degraded_test!(
-    #[ignore = "known shortfall: gusts push one narrow_window flight in eight into the slot's side (issue 11)"]
     gusts_of_half_a_metre_per_second_squared_touch_nothing,
     gusty
 );

@@ -112,6 +112,13 @@ section! {
         /// When the vehicle rests with its plan far behind the reference, also solve from the
         /// plan shifted sideways (one offset per cycle) and fly the better.
         stall_escape: bool = true, (any);
+        /// Estimate the horizontal disturbance acceleration (wind) from successive states and
+        /// send its opposite to the follower as acceleration feed-forward; false: none.
+        disturbance_feedforward: bool = true, (any);
+        /// Low-pass time constant of the disturbance estimate, s.
+        disturbance_time_constant_s: f64 = 0.3, (0 < x <= 10);
+        /// Largest disturbance estimate per horizontal axis, m/s².
+        disturbance_max_mps2: f64 = 1.5, (0 <= x <= 5);
     }
     rules(s, c) {
         c.rule(

@@ -176,6 +176,10 @@ section! {
         fallback_after_failures: usize = 3, (1 <= x <= 100);
         /// Deceleration of the braking plan, m/s².
         brake_decel_mps2: f64 = 1.0, (x > 0);
+        /// The braking plan assumes the acceleration the vehicle's tilt gives when braking
+        /// starts fades out linearly over this long (the autopilot turning the vehicle), so it
+        /// stops where the vehicle will, not short of it; 0: braking at once, s.
+        brake_reaction_s: f64 = 0.3, (0 <= x <= 2);
         /// Distance each prop disc of a plan keeps from the seen obstacle segments beyond the
         /// prop radius (`mpc.clearance_constraints`), m. Under 0.5 m/s² gusts the flown
         /// footprint strays 2–3 cm from its plan: with 0.03 five of ten flights through

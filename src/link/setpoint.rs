@@ -11,7 +11,8 @@ pub struct Setpoint {
     pub p_ned_m: [f64; 3],
     /// Velocity feed-forward (north, east, down), m/s.
     pub v_ned_mps: [f64; 3],
-    /// Feed-forward acceleration: the plan's velocity slope over the current stage.
+    /// Feed-forward acceleration: the plan's velocity slope over the current stage plus the
+    /// plan's disturbance feed-forward ([`Plan::feedforward_ned_mps2`]).
     pub a_ned_mps2: [f64; 3],
     /// Yaw ψ of the configuration frame, rad (the autopilot gets ψ + factor·α).
     pub yaw_rad: f64,
@@ -39,9 +40,15 @@ pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
     if n == 0 || plan.t_s.len() != n {
         return Setpoint::default();
     }
+    // Finite by construction in the planner; a plan read from elsewhere is checked here.
+    let ff = if plan.feedforward_ned_mps2.iter().all(|v| v.is_finite()) {
+        plan.feedforward_ned_mps2
+    } else {
+        [0.0; 3]
+    };
     if n == 1 || t_s >= plan.t_s[n - 1] {
         let x = plan.x[n - 1];
-        let mut s = from_state(&x, [0.0; 3]);
+        let mut s = from_state(&x, ff);
         if n > 1 && t_s >= plan.t_s[n - 1] {
             s.v_ned_mps = [0.0; 3];
         }
@@ -56,7 +63,7 @@ pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
     Setpoint {
         p_ned_m: [lerp(ix::PN), lerp(ix::PE), lerp(ix::PD)],
         v_ned_mps: [lerp(ix::VN), lerp(ix::VE), lerp(ix::VD)],
-        a_ned_mps2: std::array::from_fn(|i| (b[ix::VN + i] - a[ix::VN + i]) / dt),
+        a_ned_mps2: std::array::from_fn(|i| (b[ix::VN + i] - a[ix::VN + i]) / dt + ff[i]),
         yaw_rad: lerp(ix::YAW),
         joint_rad: lerp(ix::ALPHA),
     }
@@ -87,6 +94,7 @@ mod tests {
             t_s: vec![5.0, 5.1],
             x: vec![a, b],
             u: vec![[0.0; 5]],
+            feedforward_ned_mps2: [0.0; 3],
         }
     }
 
@@ -112,6 +120,7 @@ mod tests {
             t_s: vec![],
             x: vec![],
             u: vec![],
+            feedforward_ned_mps2: [0.0; 3],
         };
         assert_eq!(sample(&p, 1.0), Setpoint::default());
     }

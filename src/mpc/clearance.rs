@@ -257,6 +257,74 @@ impl Clearance {
         m
     }
 
+    /// Moves the position (north, east) of `x` the shortest way out of the clearance margin
+    /// of every seen segment, yaw and joint angle kept, by at most `max_shift_m` in all;
+    /// returns the violation left ([`Self::violation`]), 0 when it got out.
+    ///
+    /// Each step solves, in least squares, "every violated disc–segment pair exactly at the
+    /// margin" linearized in the position (between two faces, a slot, that is the middle)
+    /// and takes at most 5 cm; the least violated position met is kept.
+    pub fn push_out(&self, x: &mut State, max_shift_m: f64) -> f64 {
+        const STEPS: usize = 20;
+        const STEP_MAX_M: f64 = 0.05;
+        // Aim a micrometre past the margin, so round-off leaves no violation.
+        let need = self.required_m() + 1e-6;
+        let origin = [x[ix::PN], x[ix::PE]];
+        let mut best = (self.violation(x), *x);
+        for _ in 0..STEPS {
+            if best.0 <= 0.0 {
+                break;
+            }
+            let g = discs(&self.prm, x);
+            // Normal equations of Σ (h − need + n·Δ)² over the violated pairs.
+            let (mut a, mut b) = ([[1e-9, 0.0], [0.0, 1e-9]], [0.0; 2]);
+            for c in g.c {
+                for f in &self.faces {
+                    let (h, n) = f.signed_distance(c);
+                    let v = h - need;
+                    if v < 0.0 {
+                        for r in 0..2 {
+                            for col in 0..2 {
+                                a[r][col] += n[r] * n[col];
+                            }
+                            b[r] -= n[r] * v;
+                        }
+                    }
+                }
+            }
+            let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+            let mut d = [
+                (a[1][1] * b[0] - a[0][1] * b[1]) / det,
+                (a[0][0] * b[1] - a[1][0] * b[0]) / det,
+            ];
+            let len = d[0].hypot(d[1]);
+            if !len.is_finite() || len < 1e-6 {
+                break;
+            }
+            if len > STEP_MAX_M {
+                d = [d[0] * STEP_MAX_M / len, d[1] * STEP_MAX_M / len];
+            }
+            let mut p = [x[ix::PN] + d[0], x[ix::PE] + d[1]];
+            // Keep within max_shift_m of where it started.
+            let off = sub(p, origin);
+            let r = off[0].hypot(off[1]);
+            if r > max_shift_m {
+                p = [
+                    origin[0] + off[0] * max_shift_m / r,
+                    origin[1] + off[1] * max_shift_m / r,
+                ];
+            }
+            x[ix::PN] = p[0];
+            x[ix::PE] = p[1];
+            let v = self.violation(x);
+            if v < best.0 {
+                best = (v, *x);
+            }
+        }
+        *x = best.1;
+        best.0
+    }
+
     /// The smallest prop-disc clearance of states x_1 … x_N against the segments, m:
     /// distance from a disc edge (not its centre); ∞ with no segment.
     pub fn plan_clearance_m(&self, x: &[State]) -> f64 {
@@ -316,6 +384,55 @@ mod tests {
         // Folding moves the rotor towards body x: it raises h.
         assert!(r.grad[3] > 0.0);
         assert_eq!(c.violation(&x), 0.0);
+    }
+
+    #[test]
+    fn push_out_leaves_the_margin_by_the_shortest_way_and_centres_in_a_slot() {
+        let prm = VehicleParams::default();
+        // GIVEN a folded vehicle (rotors 0.0035 m off body x) 0.05 m from a wall east of it
+        // (seen from the west): its edge is 0.05 − 0.0035 − 0.08 = −0.0335 m inside the face
+        let mut c = Clearance::new(params(), &prm);
+        c.set_segments(&[wall(0.3)], [0.0, 0.0]);
+        let mut x = hover_state([0.5, 0.25, -1.0], 0.0);
+        x[ix::ALPHA] = 1.54;
+        let off = 0.228 * VehicleParams::arm_sc(1.54).0;
+        assert!((c.violation(&x) - (0.08 + 0.03 - (0.05 - off))).abs() < 1e-9);
+        let before = x;
+        // WHEN pushed out THEN it is clear, moved west only (north, yaw, joint kept) and
+        // exactly to the margin: r_prop + margin + the rotor's 0.0035 m offset from the wall
+        assert_eq!(c.push_out(&mut x, 0.3), 0.0);
+        let want_e = 0.3 - 0.08 - 0.03 - off;
+        assert!((x[ix::PE] - want_e).abs() < 1e-5, "{}", x[ix::PE]);
+        assert_eq!(
+            (x[ix::PN], x[ix::YAW], x[ix::ALPHA]),
+            (before[ix::PN], before[ix::YAW], before[ix::ALPHA])
+        );
+
+        // GIVEN a slot of faces at east ±0.10 (seen from the slot's middle), narrower than
+        // the folded vehicle plus both margins (2 · 0.1135), and the vehicle near one side
+        c.set_segments(&[wall(0.1), wall(-0.1)], [0.0, 0.0]);
+        let mut x = hover_state([0.5, -0.05, -1.0], 0.0);
+        x[ix::ALPHA] = 1.54;
+        let v0 = c.violation(&x);
+        // WHEN pushed out THEN it ends in the middle, where the violation is least
+        let left = c.push_out(&mut x, 0.3);
+        assert!(x[ix::PE].abs() < 1e-5, "{}", x[ix::PE]);
+        assert!(left > 0.0 && left < v0, "{left} vs {v0}");
+
+        // AND the shift is capped: 0.02 m allowed, 0.0635 needed
+        c.set_segments(&[wall(0.3)], [0.0, 0.0]);
+        let mut x = before;
+        let left = c.push_out(&mut x, 0.02);
+        assert!(
+            (x[ix::PE] - 0.23).abs() < 1e-9 && left > 0.0,
+            "{} {left}",
+            x[ix::PE]
+        );
+        // AND with no segment nothing moves
+        c.set_segments(&[], [0.0, 0.0]);
+        let mut x = before;
+        assert_eq!(c.push_out(&mut x, 0.3), 0.0);
+        assert_eq!(x, before);
     }
 
     #[test]

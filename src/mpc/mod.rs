@@ -2,6 +2,7 @@
 //! Clarabel solves (paper Section III, docs/ARCHITECTURE.md §4).
 
 pub mod clearance;
+pub mod disturbance;
 pub mod escape;
 pub mod ocp;
 pub mod planner;

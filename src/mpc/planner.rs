@@ -6,6 +6,7 @@
 //! or unusable solve flies the previous plan shifted; after K consecutive failures a braking and
 //! hold plan. The output is always finite, and nothing here panics on any input.
 
+use super::disturbance::DisturbanceEstimator;
 use super::escape::Escape;
 use super::ocp::{CostSplit, Ocp};
 use super::qp::QpData;
@@ -96,6 +97,9 @@ pub struct Plan {
     pub x: Vec<State>,
     /// Inputs u_0 … u_{N−1}: rotor thrusts, N, and joint torque, N·m.
     pub u: Vec<Input>,
+    /// Acceleration the follower adds to the plan's own to fly it (north, east, down), m/s²:
+    /// the estimated disturbance, opposed ([`super::disturbance`]); zero without one.
+    pub feedforward_ned_mps2: [f64; 3],
 }
 
 /// Wall-clock time per phase, ms.
@@ -158,6 +162,7 @@ pub struct Planner {
     failures: usize,
     fallback_after: usize,
     brake_decel_mps2: f64,
+    brake_reaction_s: f64,
     budget_s: f64,
     path: Option<(Vec<[f64; 3]>, Path)>,
     failed_qp: Option<QpData>,
@@ -179,6 +184,8 @@ pub struct Planner {
     hold_x: Vec<State>,
     hold_u: Vec<Input>,
     hold_since_s: Option<f64>,
+    /// The horizontal disturbance estimate fed forward to the follower; None: off.
+    disturbance: Option<DisturbanceEstimator>,
 }
 
 impl Planner {
@@ -217,6 +224,7 @@ impl Planner {
             failures: 0,
             fallback_after: cfg.safety.fallback_after_failures,
             brake_decel_mps2: cfg.safety.brake_decel_mps2,
+            brake_reaction_s: cfg.safety.brake_reaction_s,
             budget_s: m.time_budget_ms / 1000.0,
             path: None,
             failed_qp: None,
@@ -230,6 +238,13 @@ impl Planner {
             hold_x: vec![[0.0; NX]; n + 1],
             hold_u: vec![[0.0; NU]; n],
             hold_since_s: None,
+            disturbance: m.disturbance_feedforward.then(|| {
+                DisturbanceEstimator::new(
+                    m.disturbance_time_constant_s,
+                    m.disturbance_max_mps2,
+                    cfg.vehicle.gravity_mps2,
+                )
+            }),
             ocp,
             sqp,
         }
@@ -241,6 +256,9 @@ impl Planner {
         self.have_plan = false;
         self.failures = 0;
         self.hold_since_s = None;
+        if let Some(d) = self.disturbance.as_mut() {
+            d.reset();
+        }
     }
 
     /// The data of the last QP that failed, for writing it out (the core does no I/O).
@@ -262,6 +280,10 @@ impl Planner {
             return Err(PlannerError::NonFiniteTime(input.time_s));
         }
         self.update_path(input.reference)?;
+        let push = self
+            .disturbance
+            .as_mut()
+            .map_or([0.0; 2], |d| d.update(&input.state, input.time_s));
         let warm = self.warm_start(&input.state, input.time_s);
         let path = &self.path.as_ref().expect("set by update_path").1;
         let guess = warm.then_some(&self.x[..]);
@@ -341,6 +363,7 @@ impl Planner {
                     .collect(),
                 x: self.x.clone(),
                 u: self.u.clone(),
+                feedforward_ned_mps2: [-push[0], -push[1], 0.0],
             },
             status,
             iterations: rep.iterations,
@@ -558,39 +581,104 @@ impl Planner {
         }
     }
 
-    /// Brake along the current velocity at `brake_decel_mps2`, then hold; yaw and joint angle
-    /// held (never unfold inside a slot), level attitude, hover inputs.
+    /// Brake at `brake_decel_mps2` against the velocity, then hold; yaw and joint angle held
+    /// (never unfold inside a slot), level attitude, hover inputs.
+    ///
+    /// The horizontal acceleration the measured tilt gives (a₀ = −g z_h / z_d, the body z
+    /// axis z, altitude held) does not vanish when braking starts: the autopilot must turn
+    /// the vehicle first. It is taken to fade linearly over `brake_reaction_s` on top of the
+    /// braking, so the plan stops where the vehicle will. Measured: at 0.6 m/s and +2.2 m/s²
+    /// towards a pillar, a braking plan that ignored a₀ stopped 0.12 m short of where the
+    /// vehicle did, and the vehicle's prop touched the pillar past the held point.
     fn hold_plan(&mut self, x0: &State) {
-        let v = [x0[ix::VN], x0[ix::VE], x0[ix::VD]];
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let t_stop = if self.brake_decel_mps2 > 0.0 {
-            speed / self.brake_decel_mps2
-        } else {
-            0.0
-        };
+        const SUBSTEPS: usize = 20;
+        let decel = self.brake_decel_mps2.max(0.0);
+        let a0 = tilt_acceleration(x0, self.prm.gravity_mps2);
+        let tau = self.brake_reaction_s;
         let alpha = x0[ix::ALPHA].clamp(0.0, self.prm.joint_max_rad);
+        let mut p = [x0[ix::PN], x0[ix::PE], x0[ix::PD]];
+        let mut v = [x0[ix::VN], x0[ix::VE], x0[ix::VD]];
+        let h = self.ocp.dt_s / SUBSTEPS as f64;
+        let mut t = 0.0;
         for (k, xk) in self.x.iter_mut().enumerate() {
-            let t = (k as f64 * self.ocp.dt_s).min(t_stop);
-            // Distance along v under constant deceleration; velocity falls linearly to 0.
-            let frac = if t_stop > 0.0 {
-                t - 0.5 * t * t / t_stop
-            } else {
-                0.0
-            };
-            let vf = if t_stop > 0.0 { 1.0 - t / t_stop } else { 0.0 };
-            let mut s = [0.0; NX];
-            for i in 0..3 {
-                s[i] = x0[i] + v[i] * frac;
-                s[3 + i] = v[i] * vf;
+            if k > 0 {
+                for _ in 0..SUBSTEPS {
+                    // Over one substep: the fading tilt term (its mean over the substep) and
+                    // the braking term against the velocity, exact for a constant direction;
+                    // a speed the braking removes within the substep stops there.
+                    let fade = |t: f64| {
+                        if tau > 0.0 {
+                            (1.0 - t / tau).max(0.0)
+                        } else {
+                            0.0
+                        }
+                    };
+                    let w = 0.5 * (fade(t) + fade(t + h));
+                    let a_res = a0.map(|a| a * w);
+                    let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+                    if speed > 0.0 && speed <= decel * h {
+                        let ts = speed / decel;
+                        for i in 0..3 {
+                            p[i] += 0.5 * v[i] * ts + 0.5 * a_res[i] * h * h;
+                            v[i] = a_res[i] * h;
+                        }
+                    } else {
+                        let brake: [f64; 3] = if speed > 0.0 {
+                            std::array::from_fn(|i| -decel * v[i] / speed)
+                        } else {
+                            [0.0; 3]
+                        };
+                        for i in 0..3 {
+                            let a = brake[i] + a_res[i];
+                            p[i] += v[i] * h + 0.5 * a * h * h;
+                            v[i] += a * h;
+                        }
+                    }
+                    t += h;
+                }
             }
+            let mut s = [0.0; NX];
+            s[..3].copy_from_slice(&p);
+            s[3..6].copy_from_slice(&v);
             s[ix::YAW] = x0[ix::YAW];
             s[ix::ALPHA] = alpha;
             *xk = s;
         }
         self.x[0] = *x0;
         self.u.fill(hover_input(&self.prm));
+        // The braking line knows nothing of obstacles: where it runs into the clearance
+        // margin of what this cycle's scan shows (the vehicle drifted inside it, or brakes
+        // towards a face), each node is moved the shortest way out, so the point held is
+        // clear. Measured: a gust drifted a folded vehicle into narrow_window's slot side and
+        // the held point, 0.11 m off the slot's centre, kept its arm in the wall for 30 s.
+        if let Some(c) = self.ocp.clearance.as_ref() {
+            for xk in self.x.iter_mut().skip(1) {
+                c.push_out(xk, MAX_HOLD_SHIFT_M);
+            }
+        }
     }
 }
+
+/// The horizontal acceleration the tilt of `x` gives with altitude held: −g z_h / z_d for
+/// the body z axis z in NED (zero when tilted past 60°, where that no longer holds).
+fn tilt_acceleration(x: &State, g: f64) -> [f64; 3] {
+    let (sphi, cphi) = x[ix::ROLL].sin_cos();
+    let (sth, cth) = x[ix::PITCH].sin_cos();
+    let (spsi, cpsi) = x[ix::YAW].sin_cos();
+    let z = [
+        cpsi * sth * cphi + spsi * sphi,
+        spsi * sth * cphi - cpsi * sphi,
+        cth * cphi,
+    ];
+    if z[2] < 0.5 {
+        return [0.0; 3];
+    }
+    [-g * z[0] / z[2], -g * z[1] / z[2], 0.0]
+}
+
+/// How far the braking plan's nodes may be moved out of the clearance margin, m: about the
+/// vehicle's folded half-length, beyond which the margin was not a drift but a wrong map.
+const MAX_HOLD_SHIFT_M: f64 = 0.3;
 
 /// Shifts a plan by `s` stages: stage k becomes stage k + s of the old one; past the old
 /// horizon the last input is held and the model integrated.

@@ -73,6 +73,7 @@ impl PlanRecord {
             joint_rad: p.x.iter().map(|x| x[ix::ALPHA]).collect(),
             status: status_name(&o.status),
             solve_time_s: o.timings.total_ms * 1e-3,
+            feedforward_ned_mps2: p.feedforward_ned_mps2,
         }
     }
 }

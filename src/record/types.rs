@@ -48,6 +48,10 @@ pub struct PlanRecord {
     pub status: String,
     /// Wall-clock solve time, s.
     pub solve_time_s: f64,
+    /// The disturbance feed-forward the follower adds (north, east, down), m/s²: the
+    /// estimated push, opposed. Absent in records written before it existed (read as zero).
+    #[serde(default)]
+    pub feedforward_ned_mps2: [f64; 3],
 }
 
 /// One setpoint sent to the autopilot.
@@ -123,6 +127,7 @@ pub mod schema {
                 ("joint_rad", nums),
                 ("status", r#"{"type":"string"}"#.into()),
                 ("solve_time_s", NUM.into()),
+                ("feedforward_ned_mps2", vec3().to_string()),
             ],
         )
     }

@@ -198,6 +198,7 @@ pub fn plan_from(t0: f64, from: [f64; 3]) -> Plan {
         t_s: (0..=25).map(|k| t0 + 0.1 * k as f64).collect(),
         x,
         u: vec![[0.0; 5]; 25],
+        feedforward_ned_mps2: [0.0; 3],
     }
 }
 
