@@ -215,6 +215,9 @@ fn a_wall_seen_late_at_speed_flies_the_plan_that_stops_short_not_the_blind_braki
     let mut cfg = config(true);
     cfg.mpc.acceptable_clearance_violation_m = 0.0;
     cfg.safety.brake_decel_mps2 = 1.0;
+    // No harder braking (by default the braking plan would brake at up to 4 m/s² and stop
+    // short): this test is of the branch that flies the iterate when braking cannot.
+    cfg.safety.brake_decel_max_mps2 = 1.0;
     let wall_n = 0.6;
     let segs = [seg([wall_n, -3.0], [wall_n, 3.0])];
     let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];

@@ -563,3 +563,55 @@ fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
     assert!((last[ix::PE] - instant).abs() < 1e-9, "{}", last[ix::PE]);
     assert!(stop - instant > 0.2);
 }
+
+#[test]
+fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
+    // GIVEN a folded vehicle at 1 m/s north, its front prop discs 0.35 m (plus the margin)
+    // short of a wall across its way, and a solve that fails: no previous plan, so it brakes.
+    // At 0.8 m/s² it would need 0.625 m; ×1.5 steps give 1.2 (0.417 m) and 1.8 (0.278 m).
+    let cfg = config();
+    let margin = cfg.safety.clearance_margin_m;
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let x0 = unrecoverable(&hover_state([0.0, 0.0, -1.2], 0.0), [1.0, 0.0, 0.0]);
+    let rotors = |x: &State| {
+        morphoplan::model::footprint::Footprint::at(&prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA])
+            .rotors_m
+    };
+    let front = rotors(&x0).iter().map(|r| r[0]).fold(f64::MIN, f64::max);
+    let wall_n = front + prm.prop_radius_m + margin + 0.35;
+    let (a, b) = ([wall_n, -3.0], [wall_n, 3.0]);
+    let wall = [morphoplan::perception::Segment {
+        start_m: a,
+        end_m: b,
+        cluster: 0,
+    }];
+    let mut p = Planner::new(&cfg);
+    let clock = FakeClock::new(0.0);
+    let out = p
+        .step(&PlannerInput {
+            state: x0,
+            segments: &wall,
+            reference: &WAYPOINTS,
+            time_s: 0.0,
+            clock: &clock,
+        })
+        .expect("valid input");
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    // THEN it brakes at 1.8 m/s², the first step that stops short of the margin, and every
+    // node keeps every prop disc the margin from the wall
+    let decel = DECEL_MPS2 * 1.5 * 1.5;
+    assert!(
+        (out.plan.x[1][ix::VN] - (1.0 - decel * 0.1)).abs() < 1e-9,
+        "{:?}",
+        out.plan.x[1]
+    );
+    for (k, x) in out.plan.x.iter().enumerate().skip(1) {
+        let clear = rotors(x)
+            .iter()
+            .map(|r| point_segment_m(*r, a, b) - prm.prop_radius_m)
+            .fold(f64::INFINITY, f64::min);
+        assert!(clear >= margin - 1e-6, "stage {k}: clearance {clear}");
+    }
+    let stop = out.plan.x.last().expect("nodes")[ix::PN];
+    assert!((stop - 1.0 / (2.0 * decel)).abs() < 1e-9, "{stop}");
+}

@@ -109,6 +109,10 @@ section! {
         clearance_penalty: f64 = 1000.0, (x > 0);
         /// Depth of the solid the clearance rows assume behind each seen face, m.
         clearance_face_depth_m: f64 = 0.2, (0 < x <= 5);
+        /// Rows also for discs at the arms' half-lengths and the centre, so a folded plan
+        /// cannot put a thin pillar between its props (measured: worse under gusts in
+        /// narrow_window, so off).
+        clearance_body_discs: bool = false, (any);
         /// When the vehicle rests with its plan far behind the reference, also solve from the
         /// plan shifted sideways (one offset per cycle) and fly the better.
         stall_escape: bool = true, (any);

@@ -176,6 +176,10 @@ section! {
         fallback_after_failures: usize = 3, (1 <= x <= 100);
         /// Deceleration of the braking plan, m/s².
         brake_decel_mps2: f64 = 1.0, (x > 0);
+        /// The braking plan brakes harder, up to this, when braking at `brake_decel_mps2` would
+        /// run into the clearance margin of a seen obstacle, m/s² (the follower's 30° tilt
+        /// limit gives 5.7).
+        brake_decel_max_mps2: f64 = 4.0, (x > 0);
         /// The braking plan assumes the acceleration the vehicle's tilt gives when braking
         /// starts fades out linearly over this long (the autopilot turning the vehicle), so it
         /// stops where the vehicle will, not short of it; 0: braking at once, s.
@@ -189,6 +193,14 @@ section! {
         /// The daemon's newest complete LiDAR revolution older than this: flying on it would be
         /// flying blind, so the old plan stops at once and the vehicle brakes to a hold, s.
         scan_timeout_s: f64 = 0.3, (0.05 <= x <= 5);
+    }
+    rules(s, c) {
+        c.rule(
+            s.brake_decel_max_mps2 >= s.brake_decel_mps2,
+            "brake_decel_max_mps2",
+            s.brake_decel_max_mps2,
+            "must be >= safety.brake_decel_mps2",
+        );
     }
 }
 

@@ -1,10 +1,12 @@
-//! Footprint clearance constraints: every prop disc of the planned footprint keeps
-//! `prop radius + margin` from the obstacle segments the LiDAR has seen.
+//! Footprint clearance constraints: every prop disc of the planned footprint, and the discs of
+//! the same radius that cover its arms and centre ([`DISCS`]), keeps `prop radius + margin`
+//! from the obstacle segments the LiDAR has seen.
 //!
 //! The paper's obstacle cost J_o (Eq. 11) is a penalty only: the tracking terms can
 //! pull a plan through a pillar. These rows make collision-freedom of the plan a constraint.
-//! For stage k = 1 … N and prop disc i with centre c_i(x_k) = p + R(ψ)·b_i(α) (b_i the rotor
-//! position in the body frame, [`crate::model::footprint::rotor_positions_body_m`]), and each of
+//! For stage k = 1 … N and disc i with centre c_i(x_k) = p + R(ψ)·b_i(α) (b_i the rotor
+//! position in the body frame, [`crate::model::footprint::rotor_positions_body_m`], half of it,
+//! or zero), and each of
 //! the nearest segments j of that disc,
 //!
 //!   h_ij(x_k) = sd(c_i(x_k), segment j) ≥ r_prop + margin,
@@ -39,6 +41,8 @@ pub struct ClearanceParams {
     pub penalty: f64,
     /// Depth of the solid assumed behind a seen face, m.
     pub face_depth_m: f64,
+    /// Also the five inner discs ([`DISCS`]): arms and centre, not only the props.
+    pub body_discs: bool,
 }
 
 /// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin).
@@ -107,11 +111,23 @@ pub struct Clearance {
     scratch: Vec<(f64, usize)>,
 }
 
-/// Rotor centres in the world and their derivatives by ψ and α, for one state.
+/// How many discs of prop radius the footprint can be covered with: the four prop discs, a disc
+/// at each arm's half-length and one at the centre (`mpc.clearance_body_discs`). The props
+/// alone leave the folded vehicle's middle unguarded: folded, they sit 0.456 m apart along the
+/// body, and a plan through a random forest put a 0.126 m pillar between the front and rear
+/// props, the arms through it (the props kept their margin; the flight touched). With the
+/// five inner discs consecutive disc centres are 0.114 m apart, under a disc diameter, so no
+/// gap is left, and the vehicle's width is still the props'. Measured, though: with them 5 of
+/// 8 gusty narrow_window flights touched (none without), so they are off by default until
+/// that is understood.
+pub const DISCS: usize = 9;
+
+/// Disc centres in the world and their derivatives by ψ and α, for one state: rotors u1..u4,
+/// the arms' half-length points in the same order, the centre.
 struct Discs {
-    c: [[f64; 2]; 4],
-    dpsi: [[f64; 2]; 4],
-    dalpha: [[f64; 2]; 4],
+    c: [[f64; 2]; DISCS],
+    dpsi: [[f64; 2]; DISCS],
+    dalpha: [[f64; 2]; DISCS],
 }
 
 /// Signs of the body components (x, y) of rotors u1..u4: (+l c, +l s), (−l c, −l s),
@@ -129,16 +145,20 @@ fn discs(prm: &VehicleParams, x: &State) -> Discs {
     let rot = |v: [f64; 2]| [cy * v[0] - sy * v[1], sy * v[0] + cy * v[1]];
     let drot = |v: [f64; 2]| [-sy * v[0] - cy * v[1], cy * v[0] - sy * v[1]];
     let mut out = Discs {
-        c: [[0.0; 2]; 4],
-        dpsi: [[0.0; 2]; 4],
-        dalpha: [[0.0; 2]; 4],
+        c: [[x[ix::PN], x[ix::PE]]; DISCS],
+        dpsi: [[0.0; 2]; DISCS],
+        dalpha: [[0.0; 2]; DISCS],
     };
     for (i, (bi, (sx, sb))) in b.iter().zip(ROTOR_SIGNS).enumerate() {
         let db = [sx * l * s * 0.5, -sb * l * c * 0.5];
-        let w = rot(*bi);
-        out.c[i] = [x[ix::PN] + w[0], x[ix::PE] + w[1]];
-        out.dpsi[i] = drot(*bi);
-        out.dalpha[i] = rot(db);
+        // The rotor (scale 1) and its arm's half-length point (scale ½).
+        for (j, f) in [(i, 1.0), (i + 4, 0.5)] {
+            let bj = [f * bi[0], f * bi[1]];
+            let w = rot(bj);
+            out.c[j] = [x[ix::PN] + w[0], x[ix::PE] + w[1]];
+            out.dpsi[j] = drot(bj);
+            out.dalpha[j] = rot([f * db[0], f * db[1]]);
+        }
     }
     out
 }
@@ -151,6 +171,15 @@ impl Clearance {
             prm: prm.clone(),
             faces: Vec::with_capacity(64),
             scratch: Vec::with_capacity(64),
+        }
+    }
+
+    /// How many discs carry rows: the props, or with `body_discs` all [`DISCS`].
+    pub fn disc_count(&self) -> usize {
+        if self.params.body_discs {
+            DISCS
+        } else {
+            4
         }
     }
 
@@ -204,7 +233,7 @@ impl Clearance {
 
     /// How many rows a stage carries.
     pub fn rows_per_stage(&self) -> usize {
-        4 * self.params.per_disc
+        self.disc_count() * self.params.per_disc
     }
 
     /// Fills `rows` (length [`Self::rows_per_stage`]) for the state `x`: per disc its nearest
@@ -214,7 +243,7 @@ impl Clearance {
         let g = discs(&self.prm, x);
         let need = self.required_m();
         let per = self.params.per_disc;
-        for i in 0..4 {
+        for i in 0..self.disc_count() {
             self.scratch.clear();
             for (j, f) in self.faces.iter().enumerate() {
                 let (h, _) = f.signed_distance(g.c[i]);
@@ -249,7 +278,7 @@ impl Clearance {
     pub fn min_distance(&self, x: &State) -> f64 {
         let g = discs(&self.prm, x);
         let mut m = f64::INFINITY;
-        for c in g.c {
+        for &c in &g.c[..self.disc_count()] {
             for f in &self.faces {
                 m = m.min(f.signed_distance(c).0);
             }
@@ -259,7 +288,8 @@ impl Clearance {
 
     /// Moves the position (north, east) of `x` the shortest way out of the clearance margin
     /// of every seen segment, yaw and joint angle kept, by at most `max_shift_m` in all;
-    /// returns the violation left ([`Self::violation`]), 0 when it got out.
+    /// returns the violation left ([`Self::violation`]), 0 when it got out. A state with a
+    /// disc centre behind a face is left where it is.
     ///
     /// Each step solves, in least squares, "every violated disc–segment pair exactly at the
     /// margin" linearized in the position (between two faces, a slot, that is the middle)
@@ -276,9 +306,17 @@ impl Clearance {
                 break;
             }
             let g = discs(&self.prm, x);
+            // A disc centre behind a face (inside the solid assumed there) is not moved: the
+            // shortest way out may be through the obstacle's far side, which nothing has seen.
+            let behind = g.c[..self.disc_count()]
+                .iter()
+                .any(|&c| self.faces.iter().any(|f| f.signed_distance(c).0 < 0.0));
+            if behind {
+                break;
+            }
             // Normal equations of Σ (h − need + n·Δ)² over the violated pairs.
             let (mut a, mut b) = ([[1e-9, 0.0], [0.0, 1e-9]], [0.0; 2]);
-            for c in g.c {
+            for &c in &g.c[..self.disc_count()] {
                 for f in &self.faces {
                     let (h, n) = f.signed_distance(c);
                     let v = h - need;
@@ -340,6 +378,7 @@ impl Clearance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::footprint::Footprint;
     use crate::model::hover_state;
 
     fn params() -> ClearanceParams {
@@ -349,6 +388,7 @@ mod tests {
             look_radius_m: 3.0,
             penalty: 100.0,
             face_depth_m: 0.2,
+            body_discs: false,
         }
     }
 
@@ -436,6 +476,63 @@ mod tests {
     }
 
     #[test]
+    fn a_thin_pillar_between_the_folded_props_is_a_violation() {
+        // GIVEN a folded vehicle, nose north, and a pillar's near face seen 0.06 m east of
+        // its centre line (a 0.1 m chord, north −0.05 … 0.05): the props sit at north ±0.228,
+        // beside the chord's ends, 0.17 m and more from the slab
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(params(), &prm);
+        let mut body = Clearance::new(
+            ClearanceParams {
+                body_discs: true,
+                ..params()
+            },
+            &prm,
+        );
+        let chord = Segment {
+            start_m: [-0.05, 0.06],
+            end_m: [0.05, 0.06],
+            cluster: 0,
+        };
+        c.set_segments(&[chord], [0.0, -1.0]);
+        body.set_segments(&[chord], [0.0, -1.0]);
+        let mut x = hover_state([0.0, 0.0, -1.0], 0.0);
+        x[ix::ALPHA] = 1.54;
+        let props = Footprint::at(&prm, [0.0, 0.0], 0.0, 1.54).rotors_m;
+        let slab = |p: [f64; 2]| c.faces[0].signed_distance(p).0;
+        assert!(props.iter().all(|&p| slab(p) > c.required_m()), "{props:?}");
+        // THEN the props alone see no violation, AND with the body discs the centre disc,
+        // 0.06 m from the face, is inside the margin
+        assert_eq!(c.violation(&x), 0.0);
+        let c = body;
+        assert!((c.violation(&x) - (c.required_m() - 0.06)).abs() < 1e-9);
+        let mut c = c;
+        let mut rows = vec![None; c.rows_per_stage()];
+        c.stage_rows(&x, &mut rows);
+        let worst = rows
+            .iter()
+            .flatten()
+            .map(|r| r.value)
+            .fold(f64::INFINITY, f64::min);
+        assert!((worst - (0.06 - c.required_m())).abs() < 1e-9, "{worst}");
+    }
+
+    #[test]
+    fn push_out_leaves_a_disc_behind_a_face_where_it_is() {
+        // GIVEN the vehicle's centre 0.05 m behind a face seen from the west (inside the
+        // solid assumed there) WHEN pushed out THEN it is not moved (the way out might be
+        // through the obstacle) and the violation is reported
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(params(), &prm);
+        c.set_segments(&[wall(0.3)], [0.0, 0.0]);
+        let mut x = hover_state([0.0, 0.35, -1.0], 0.0);
+        x[ix::ALPHA] = 1.54;
+        let before = x;
+        assert!(c.push_out(&mut x, 0.3) > 0.0);
+        assert_eq!(x, before);
+    }
+
+    #[test]
     fn behind_a_face_is_negative_and_beside_it_positive() {
         // GIVEN the vehicle saw the wall (east 0.3, north −2 … 2) from the west
         let prm = VehicleParams::default();
@@ -503,7 +600,8 @@ mod tests {
             seg2 in proptest::array::uniform4(-1.2f64..1.2),
         ) {
             let prm = VehicleParams::default();
-            let mut c = Clearance::new(params(), &prm);
+            // With the body discs: every disc's rows (the props' among them) are checked.
+            let mut c = Clearance::new(ClearanceParams { body_discs: true, ..params() }, &prm);
             let segs = [
                 Segment { start_m: [seg[0], seg[1]], end_m: [seg[2], seg[3]], cluster: 0 },
                 Segment { start_m: [seg2[0], seg2[1]], end_m: [seg2[2], seg2[3]], cluster: 1 },

@@ -125,6 +125,7 @@ impl Ocp {
                 look_radius_m: mpc.clearance_look_radius_m,
                 penalty: mpc.clearance_penalty,
                 face_depth_m: mpc.clearance_face_depth_m,
+                body_discs: mpc.clearance_body_discs,
             };
             Clearance::new(params, prm)
         });

@@ -162,6 +162,7 @@ pub struct Planner {
     failures: usize,
     fallback_after: usize,
     brake_decel_mps2: f64,
+    brake_decel_max_mps2: f64,
     brake_reaction_s: f64,
     budget_s: f64,
     path: Option<(Vec<[f64; 3]>, Path)>,
@@ -224,6 +225,7 @@ impl Planner {
             failures: 0,
             fallback_after: cfg.safety.fallback_after_failures,
             brake_decel_mps2: cfg.safety.brake_decel_mps2,
+            brake_decel_max_mps2: cfg.safety.brake_decel_max_mps2,
             brake_reaction_s: cfg.safety.brake_reaction_s,
             budget_s: m.time_budget_ms / 1000.0,
             path: None,
@@ -590,9 +592,41 @@ impl Planner {
     /// braking, so the plan stops where the vehicle will. Measured: at 0.6 m/s and +2.2 m/s²
     /// towards a pillar, a braking plan that ignored a₀ stopped 0.12 m short of where the
     /// vehicle did, and the vehicle's prop touched the pillar past the held point.
+    ///
+    /// Where braking at `brake_decel_mps2` runs deeper into the clearance margin of the seen
+    /// segments than the measured state is, it brakes harder, ×1.5 a step up to
+    /// `brake_decel_max_mps2`. Measured on a random forest: at 1.1 m/s with a pillar 0.5 m
+    /// ahead, the gentle plan braked through the pillar and the vehicle followed it in.
     fn hold_plan(&mut self, x0: &State) {
+        let start = self.ocp.clearance.as_ref().map_or(0.0, |c| c.violation(x0));
+        let max = self.brake_decel_max_mps2.max(self.brake_decel_mps2);
+        let mut decel = self.brake_decel_mps2;
+        // ×1.5 from any positive start reaches any maximum the config allows well within
+        // the step cap; the cap only bounds the loop.
+        for _ in 0..32 {
+            self.braking_line(x0, decel);
+            let depth = self.ocp.clearance_slack_m(&self.x);
+            if depth <= start + 1e-3 || decel >= max {
+                break;
+            }
+            decel = (decel * 1.5).min(max);
+        }
+        // Where the line still ends inside the margin (the vehicle drifted there, or it
+        // brakes towards a face it cannot stop short of), each node is moved the shortest
+        // way out, so the point held is clear. Measured: a gust drifted a folded vehicle into
+        // narrow_window's slot side and the held point, 0.11 m off the slot's centre, kept
+        // its arm in the wall for 30 s.
+        if let Some(c) = self.ocp.clearance.as_ref() {
+            for xk in self.x.iter_mut().skip(1) {
+                c.push_out(xk, MAX_HOLD_SHIFT_M);
+            }
+        }
+    }
+
+    /// The braking line at `decel` from `x0` (see [`Self::hold_plan`]), into `self.x`/`self.u`.
+    fn braking_line(&mut self, x0: &State, decel: f64) {
         const SUBSTEPS: usize = 20;
-        let decel = self.brake_decel_mps2.max(0.0);
+        let decel = decel.max(0.0);
         let a0 = tilt_acceleration(x0, self.prm.gravity_mps2);
         let tau = self.brake_reaction_s;
         let alpha = x0[ix::ALPHA].clamp(0.0, self.prm.joint_max_rad);
@@ -646,16 +680,6 @@ impl Planner {
         }
         self.x[0] = *x0;
         self.u.fill(hover_input(&self.prm));
-        // The braking line knows nothing of obstacles: where it runs into the clearance
-        // margin of what this cycle's scan shows (the vehicle drifted inside it, or brakes
-        // towards a face), each node is moved the shortest way out, so the point held is
-        // clear. Measured: a gust drifted a folded vehicle into narrow_window's slot side and
-        // the held point, 0.11 m off the slot's centre, kept its arm in the wall for 30 s.
-        if let Some(c) = self.ocp.clearance.as_ref() {
-            for xk in self.x.iter_mut().skip(1) {
-                c.push_out(xk, MAX_HOLD_SHIFT_M);
-            }
-        }
     }
 }
 
