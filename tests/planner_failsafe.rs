@@ -9,8 +9,10 @@
 //! reports it.
 
 use morphoplan::config::Config;
+use morphoplan::model::footprint::Footprint;
 use morphoplan::model::{hover_input, hover_state, ix, Discretizer, State, VehicleParams};
 use morphoplan::mpc::{Clock, PlanStatus, Planner, PlannerInput, PlannerOutput};
+use morphoplan::perception::Segment;
 use std::cell::Cell;
 
 /// A clock that advances `tick_s` each time it is read (0: time stands still).
@@ -58,10 +60,15 @@ fn config() -> Config {
 }
 
 fn step(p: &mut Planner, x: State, t_s: f64) -> PlannerOutput {
+    step_among(p, x, t_s, &[])
+}
+
+/// One cycle with `segments` seen.
+fn step_among(p: &mut Planner, x: State, t_s: f64, segments: &[Segment]) -> PlannerOutput {
     let clock = FakeClock::new(0.0);
     p.step(&PlannerInput {
         state: x,
-        segments: &[],
+        segments,
         reference: &WAYPOINTS,
         time_s: t_s,
         clock: &clock,
@@ -463,6 +470,28 @@ fn point_segment_m(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
 }
 
+/// The rotor centres of state `x` (north, east), m.
+fn rotors(prm: &VehicleParams, x: &State) -> [[f64; 2]; 4] {
+    Footprint::at(prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA]).rotors_m
+}
+
+/// The smallest prop-disc edge distance of state `x` to the segment a–b, m.
+fn prop_clearance_m(prm: &VehicleParams, x: &State, a: [f64; 2], b: [f64; 2]) -> f64 {
+    rotors(prm, x)
+        .iter()
+        .map(|r| point_segment_m(*r, a, b) - prm.prop_radius_m)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The wall a–b as a seen segment.
+fn wall_segment(a: [f64; 2], b: [f64; 2]) -> [Segment; 1] {
+    [Segment {
+        start_m: a,
+        end_m: b,
+        cluster: 0,
+    }]
+}
+
 #[test]
 fn the_braking_plan_holds_a_point_clear_of_the_wall_it_drifts_towards() {
     // GIVEN a wall 0.05 m east of the folded vehicle's prop discs (at the 0.05 m margin), the
@@ -472,37 +501,18 @@ fn the_braking_plan_holds_a_point_clear_of_the_wall_it_drifts_towards() {
     let margin = cfg.safety.clearance_margin_m;
     let prm = VehicleParams::from(&cfg.vehicle);
     let (a, b) = ([-2.0, 0.3], [3.0, 0.3]);
-    let wall = [morphoplan::perception::Segment {
-        start_m: a,
-        end_m: b,
-        cluster: 0,
-    }];
-    let rotor_e = |x: &State| {
-        morphoplan::model::footprint::Footprint::at(&prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA])
-            .rotors_m
-    };
     let mut x0 = unrecoverable(&hover_state([0.0, 0.0, -1.2], 0.0), [0.0, 0.3, 0.0]);
-    let east_offset = rotor_e(&x0).iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    let east_offset = rotors(&prm, &x0)
+        .iter()
+        .map(|r| r[1])
+        .fold(f64::MIN, f64::max);
     x0[ix::PE] = 0.3 - prm.prop_radius_m - 0.05 - east_offset;
-    let mut p = Planner::new(&cfg);
-    let clock = FakeClock::new(0.0);
-    let out = p
-        .step(&PlannerInput {
-            state: x0,
-            segments: &wall,
-            reference: &WAYPOINTS,
-            time_s: 0.0,
-            clock: &clock,
-        })
-        .expect("valid input");
+    let out = step_among(&mut Planner::new(&cfg), x0, 0.0, &wall_segment(a, b));
     assert!(is_fallback(&out.status), "{:?}", out.status);
     // THEN every node after the measured state keeps every prop disc prop radius + margin
     // from the wall, north, yaw and joint as braking left them, and it stops and holds
     for (k, x) in out.plan.x.iter().enumerate().skip(1) {
-        let clear = rotor_e(x)
-            .iter()
-            .map(|r| point_segment_m(*r, a, b) - prm.prop_radius_m)
-            .fold(f64::INFINITY, f64::min);
+        let clear = prop_clearance_m(&prm, x, a, b);
         assert!(clear >= margin - 1e-6, "stage {k}: clearance {clear}");
         assert_eq!(
             (x[ix::PN], x[ix::YAW], x[ix::ALPHA]),
@@ -573,29 +583,13 @@ fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
     let margin = cfg.safety.clearance_margin_m;
     let prm = VehicleParams::from(&cfg.vehicle);
     let x0 = unrecoverable(&hover_state([0.0, 0.0, -1.2], 0.0), [1.0, 0.0, 0.0]);
-    let rotors = |x: &State| {
-        morphoplan::model::footprint::Footprint::at(&prm, [x[0], x[1]], x[ix::YAW], x[ix::ALPHA])
-            .rotors_m
-    };
-    let front = rotors(&x0).iter().map(|r| r[0]).fold(f64::MIN, f64::max);
+    let front = rotors(&prm, &x0)
+        .iter()
+        .map(|r| r[0])
+        .fold(f64::MIN, f64::max);
     let wall_n = front + prm.prop_radius_m + margin + 0.35;
     let (a, b) = ([wall_n, -3.0], [wall_n, 3.0]);
-    let wall = [morphoplan::perception::Segment {
-        start_m: a,
-        end_m: b,
-        cluster: 0,
-    }];
-    let mut p = Planner::new(&cfg);
-    let clock = FakeClock::new(0.0);
-    let out = p
-        .step(&PlannerInput {
-            state: x0,
-            segments: &wall,
-            reference: &WAYPOINTS,
-            time_s: 0.0,
-            clock: &clock,
-        })
-        .expect("valid input");
+    let out = step_among(&mut Planner::new(&cfg), x0, 0.0, &wall_segment(a, b));
     assert!(is_fallback(&out.status), "{:?}", out.status);
     // THEN it brakes at 1.8 m/s², the first step that stops short of the margin, and every
     // node keeps every prop disc the margin from the wall
@@ -606,10 +600,7 @@ fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
         out.plan.x[1]
     );
     for (k, x) in out.plan.x.iter().enumerate().skip(1) {
-        let clear = rotors(x)
-            .iter()
-            .map(|r| point_segment_m(*r, a, b) - prm.prop_radius_m)
-            .fold(f64::INFINITY, f64::min);
+        let clear = prop_clearance_m(&prm, x, a, b);
         assert!(clear >= margin - 1e-6, "stage {k}: clearance {clear}");
     }
     let stop = out.plan.x.last().expect("nodes")[ix::PN];

@@ -107,6 +107,19 @@ pub fn f<T: Real>(prm: &VehicleParams, x: &[T; NX], u: &[T; NU]) -> [T; NX] {
     ]
 }
 
+/// The body z axis (the thrust direction, down through the vehicle) in NED: the third
+/// column of R = Rz(ψ) Ry(θ) Rx(φ), as [`f`] uses it.
+pub fn body_z_ned(x: &State) -> [f64; 3] {
+    let (sphi, cphi) = x[ix::ROLL].sin_cos();
+    let (sth, cth) = x[ix::PITCH].sin_cos();
+    let (spsi, cpsi) = x[ix::YAW].sin_cos();
+    [
+        cpsi * sth * cphi + spsi * sphi,
+        spsi * sth * cphi - cpsi * sphi,
+        cth * cphi,
+    ]
+}
+
 /// The hover state at a position and yaw (level, at rest, unfolded).
 pub fn hover_state(p_ned_m: [f64; 3], yaw_rad: f64) -> State {
     let mut x = [0.0; NX];

@@ -15,6 +15,7 @@
 //! and thrust scale drop out (a heavier vehicle is not a push). Over one cycle, v̇ is the
 //! velocity difference and z the mean of its two ends; the raw value is low-passed.
 
+use crate::model::dynamics::body_z_ned;
 use crate::model::{ix, State};
 
 /// Estimates the horizontal disturbance acceleration from state estimates at cycle times.
@@ -30,18 +31,6 @@ pub struct DisturbanceEstimator {
 /// Longest gap between two state estimates the estimator differences, s; a longer one
 /// restarts it (the velocity difference no longer describes one push).
 const MAX_GAP_S: f64 = 0.5;
-
-/// The body z axis (thrust direction, pointing down through the vehicle) in NED.
-fn body_z_ned(x: &State) -> [f64; 3] {
-    let (sphi, cphi) = x[ix::ROLL].sin_cos();
-    let (sth, cth) = x[ix::PITCH].sin_cos();
-    let (spsi, cpsi) = x[ix::YAW].sin_cos();
-    [
-        cpsi * sth * cphi + spsi * sphi,
-        spsi * sth * cphi - cpsi * sphi,
-        cth * cphi,
-    ]
-}
 
 impl DisturbanceEstimator {
     /// An estimator low-passing with `time_constant_s` and clamping each axis to

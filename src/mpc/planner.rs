@@ -686,14 +686,7 @@ impl Planner {
 /// The horizontal acceleration the tilt of `x` gives with altitude held: −g z_h / z_d for
 /// the body z axis z in NED (zero when tilted past 60°, where that no longer holds).
 fn tilt_acceleration(x: &State, g: f64) -> [f64; 3] {
-    let (sphi, cphi) = x[ix::ROLL].sin_cos();
-    let (sth, cth) = x[ix::PITCH].sin_cos();
-    let (spsi, cpsi) = x[ix::YAW].sin_cos();
-    let z = [
-        cpsi * sth * cphi + spsi * sphi,
-        spsi * sth * cphi - cpsi * sphi,
-        cth * cphi,
-    ];
+    let z = crate::model::dynamics::body_z_ned(x);
     if z[2] < 0.5 {
         return [0.0; 3];
     }
