@@ -422,13 +422,16 @@ fn a_settled_solve_flies_the_same_as_a_converged_one() {
     }
 }
 
-/// States of a level vehicle at hover thrust drifting east under a steady push, every 0.1 s.
-fn pushed_states(push_e_mps2: f64, cycles: usize) -> Vec<(f64, State)> {
+/// States of a level vehicle at hover thrust drifting under a steady push (north, east),
+/// every 0.1 s.
+fn pushed_states(push_mps2: [f64; 2], cycles: usize) -> Vec<(f64, State)> {
     (0..cycles)
         .map(|k| {
             let t = 0.1 * k as f64;
-            let mut x = hover_state([0.0, 0.5 * push_e_mps2 * t * t, -1.0], 0.0);
-            x[ix::VE] = push_e_mps2 * t;
+            let [n, e] = push_mps2.map(|a| 0.5 * a * t * t);
+            let mut x = hover_state([n, e, -1.0], 0.0);
+            x[ix::VN] = push_mps2[0] * t;
+            x[ix::VE] = push_mps2[1] * t;
             (t, x)
         })
         .collect()
@@ -436,19 +439,19 @@ fn pushed_states(push_e_mps2: f64, cycles: usize) -> Vec<(f64, State)> {
 
 #[test]
 fn a_steady_push_is_fed_forward_against_itself_and_the_setpoint_carries_it() {
-    // GIVEN a level hovering vehicle that accelerates east at 0.6 m/s² (a push: its thrust
-    // points straight up), seen by the planner at 10 Hz for 2 s
+    // GIVEN a level hovering vehicle that accelerates 0.4 m/s² north and 0.6 m/s² east (a
+    // push: its thrust points straight up), seen by the planner at 10 Hz for 2 s
     let wps = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
     let mut planner = Planner::new(&config(10));
     let mut last = None;
-    for (t, x) in pushed_states(0.6, 21) {
+    for (t, x) in pushed_states([0.4, 0.6], 21) {
         last = Some(plan(&mut planner, x, &[], &wps, t));
     }
     let out = last.expect("planned");
     // THEN the plan's feed-forward opposes the push (time constant 0.3 s: settled after 2 s)
     let ff = out.plan.feedforward_ned_mps2;
     assert!(
-        (ff[1] + 0.6).abs() < 0.01 && ff[0].abs() < 1e-9 && ff[2] == 0.0,
+        (ff[0] + 0.4).abs() < 0.01 && (ff[1] + 0.6).abs() < 0.01 && ff[2] == 0.0,
         "{ff:?}"
     );
     // AND the setpoint sent to the follower is the plan's own slope plus it
@@ -456,12 +459,17 @@ fn a_steady_push_is_fed_forward_against_itself_and_the_setpoint_carries_it() {
     let sp = morphoplan::link::setpoint::sample(&out.plan, t);
     let slope = (out.plan.x[1][ix::VE] - out.plan.x[0][ix::VE]) / 0.1;
     assert!((sp.a_ned_mps2[1] - (slope + ff[1])).abs() < 1e-9, "{sp:?}");
+    let slope_n = (out.plan.x[1][ix::VN] - out.plan.x[0][ix::VN]) / 0.1;
+    assert!(
+        (sp.a_ned_mps2[0] - (slope_n + ff[0])).abs() < 1e-9,
+        "{sp:?}"
+    );
 
     // WHEN the estimate is switched off THEN nothing is fed forward
     let mut cfg = config(10);
     cfg.mpc.disturbance_feedforward = false;
     let mut planner = Planner::new(&cfg);
-    for (t, x) in pushed_states(0.6, 5) {
+    for (t, x) in pushed_states([0.0, 0.6], 5) {
         let out = plan(&mut planner, x, &[], &wps, t);
         assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
     }
@@ -471,7 +479,7 @@ fn a_steady_push_is_fed_forward_against_itself_and_the_setpoint_carries_it() {
 fn reset_forgets_the_push() {
     let wps = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
     let mut planner = Planner::new(&config(10));
-    for (t, x) in pushed_states(0.6, 10) {
+    for (t, x) in pushed_states([0.0, 0.6], 10) {
         plan(&mut planner, x, &[], &wps, t);
     }
     planner.reset();

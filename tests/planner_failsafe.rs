@@ -606,3 +606,41 @@ fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
     let stop = out.plan.x.last().expect("nodes")[ix::PN];
     assert!((stop - 1.0 / (2.0 * decel)).abs() < 1e-9, "{stop}");
 }
+
+#[test]
+fn the_plan_is_timed_from_the_cycle_and_its_timings_from_the_clock() {
+    // GIVEN a clock that advances 1 ms at every read, and a cycle at t = 0.7 s
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let clock = FakeClock::new(1e-3);
+    let x = hover_state([0.0, 0.0, -1.2], 0.0);
+    let out = p
+        .step(&PlannerInput {
+            state: x,
+            segments: &[],
+            reference: &WAYPOINTS,
+            time_s: 0.7,
+            clock: &clock,
+        })
+        .expect("valid input");
+    // THEN node k is timed 0.7 + k dt
+    assert_eq!(out.plan.t_s.len(), cfg.mpc.horizon_steps + 1);
+    for (k, &t) in out.plan.t_s.iter().enumerate() {
+        let want = 0.7 + k as f64 * cfg.mpc.dt_s;
+        assert!((t - want).abs() < 1e-12, "node {k}: {t} vs {want}");
+    }
+    // AND the reference took the one tick between the first two reads, and the cycle every
+    // tick between its first read and its last
+    let ms = |ticks: usize| ticks as f64 * 1e-3 * 1000.0;
+    assert!(
+        (out.timings.reference_ms - ms(1)).abs() < 1e-9,
+        "{:?}",
+        out.timings
+    );
+    let total = ms(clock.reads.get() - 1);
+    assert!(
+        (out.timings.total_ms - total).abs() < 1e-9,
+        "{:?} vs {total}",
+        out.timings
+    );
+}

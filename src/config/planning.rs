@@ -113,6 +113,9 @@ section! {
         /// cannot put a thin pillar between its props (measured: worse under gusts in
         /// narrow_window, so off).
         clearance_body_discs: bool = false, (any);
+        /// Rows also for the two arms as bars: no slab corner within the margin of an arm and
+        /// no arm through a slab, so a folded plan cannot put a thin pillar between its props.
+        clearance_arms: bool = true, (any);
         /// When the vehicle rests with its plan far behind the reference, also solve from the
         /// plan shifted sideways (one offset per cycle) and fly the better.
         stall_escape: bool = true, (any);

@@ -1,6 +1,7 @@
-//! Footprint clearance constraints: every prop disc of the planned footprint, and the discs of
-//! the same radius that cover its arms and centre ([`DISCS`]), keeps `prop radius + margin`
-//! from the obstacle segments the LiDAR has seen.
+//! Footprint clearance constraints: every prop disc of the planned footprint (and optionally
+//! discs of the same radius on its arms and centre, [`DISCS`]) keeps `prop radius + margin`
+//! from the obstacle segments the LiDAR has seen, and each arm, a bar between two rotors,
+//! keeps `margin` from them and runs through none ([`ArmBar`]).
 //!
 //! The paper's obstacle cost J_o (Eq. 11) is a penalty only: the tracking terms can
 //! pull a plan through a pillar. These rows make collision-freedom of the plan a constraint.
@@ -43,12 +44,16 @@ pub struct ClearanceParams {
     pub face_depth_m: f64,
     /// Also the five inner discs ([`DISCS`]): arms and centre, not only the props.
     pub body_discs: bool,
+    /// Also rows for the two arms as bars ([`ArmBar`]): no slab corner within `margin_m` of
+    /// an arm, no arm through a slab.
+    pub arms: bool,
 }
 
-/// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin).
+/// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin
+/// for a disc, d − margin for an arm).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Row {
-    /// h − r_prop − margin at the linearization point, m.
+    /// The distance at the linearization point less what it must keep, m.
     pub value: f64,
     /// ∂/∂(north, east, ψ, α) of the value.
     pub grad: [f64; 4],
@@ -99,6 +104,52 @@ impl Face {
             (qw, to_world(0.0, sw))
         }
     }
+
+    /// The slab's corners: the face's two ends, then the back's.
+    fn corners(&self) -> [[f64; 2]; 4] {
+        let b = [
+            self.a[0] + self.len_m * self.dir[0],
+            self.a[1] + self.len_m * self.dir[1],
+        ];
+        let back = |p: [f64; 2]| {
+            [
+                p[0] - self.depth_m * self.n[0],
+                p[1] - self.depth_m * self.n[1],
+            ]
+        };
+        [self.a, b, back(b), back(self.a)]
+    }
+
+    /// Whether the segment `p`–`q` passes through the slab's interior: the segment clipped
+    /// to [0, L] × [−D, 0] in the face's frame (Liang–Barsky) is not empty.
+    fn crossed_by(&self, p: [f64; 2], q: [f64; 2]) -> bool {
+        let frame = |c: [f64; 2]| {
+            let ac = sub(c, self.a);
+            (dot(ac, self.dir), dot(ac, self.n))
+        };
+        let ((u0, w0), (u1, w1)) = (frame(p), frame(q));
+        let (du, dw) = (u1 - u0, w1 - w0);
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        // Each side as `pp · t ≤ qq` for the point p + t (q − p).
+        let sides = [
+            (-du, u0),
+            (du, self.len_m - u0),
+            (-dw, w0 + self.depth_m),
+            (dw, -w0),
+        ];
+        for (pp, qq) in sides {
+            if pp == 0.0 {
+                if qq < 0.0 {
+                    return false;
+                }
+            } else if pp < 0.0 {
+                t0 = t0.max(qq / pp);
+            } else {
+                t1 = t1.min(qq / pp);
+            }
+        }
+        t0 < t1
+    }
 }
 
 /// The clearance rows of one cycle's segments; buffers reused across cycles.
@@ -109,6 +160,8 @@ pub struct Clearance {
     faces: Vec<Face>,
     /// Scratch: (value, index) per face for the nearest-first pick.
     scratch: Vec<(f64, usize)>,
+    /// Scratch: (value, 4 · face + corner, row) of the arms' candidate rows.
+    arm_scratch: Vec<(f64, usize, Row)>,
 }
 
 /// How many discs of prop radius the footprint can be covered with: the four prop discs, a disc
@@ -118,8 +171,9 @@ pub struct Clearance {
 /// props, the arms through it (the props kept their margin; the flight touched). With the
 /// five inner discs consecutive disc centres are 0.114 m apart, under a disc diameter, so no
 /// gap is left, and the vehicle's width is still the props'. Measured, though: with them 5 of
-/// 8 gusty narrow_window flights touched (none without), so they are off by default until
-/// that is understood.
+/// 8 gusty narrow_window flights touched (none without), so they are off by default: they make
+/// the folded vehicle as wide as its props along its whole length, where an arm is thin. The
+/// arms' bar rows ([`ArmBar`], on by default) guard the same gap with the margin alone.
 pub const DISCS: usize = 9;
 
 /// Disc centres in the world and their derivatives by ψ and α, for one state: rotors u1..u4,
@@ -163,6 +217,116 @@ fn discs(prm: &VehicleParams, x: &State) -> Discs {
     out
 }
 
+/// The rotors each arm joins, as indices into [`Discs`]: u1–u2 and u3–u4, each a straight bar
+/// through the centre.
+const ARM_ENDS: [(usize, usize); 2] = [(0, 1), (2, 3)];
+
+/// One arm in the world: a bar from rotor `p` (unit direction `e`, length `len`, unit normal
+/// `m` = e rotated +90°) and the derivatives of `p` and `e` by ψ and α.
+///
+/// The prop discs guard the bar's ends with r_prop + margin; what they miss is an obstacle
+/// between them. For a slab corner q whose foot on the bar's line falls inside the bar the
+/// distance is |s| with the offset s = m · (q − p), and
+///
+///   ∂s/∂(n, e) = −m,   ∂s/∂θ = ∂m/∂θ · (q − p) − m · ∂p/∂θ   (θ = ψ, α),
+///   ∂e/∂θ = (I − e eᵀ) ∂(p₂ − p)/∂θ / len,   ∂m/∂θ = ∂e/∂θ rotated +90°.
+struct ArmBar {
+    p: [f64; 2],
+    q: [f64; 2],
+    e: [f64; 2],
+    m: [f64; 2],
+    len: f64,
+    /// ∂p/∂ψ, ∂p/∂α.
+    dp: [[f64; 2]; 2],
+    /// ∂m/∂ψ, ∂m/∂α.
+    dm: [[f64; 2]; 2],
+}
+
+impl ArmBar {
+    fn new(g: &Discs, (i, j): (usize, usize)) -> Self {
+        let (p, q) = (g.c[i], g.c[j]);
+        let d = sub(q, p);
+        let len = d[0].hypot(d[1]).max(1e-9);
+        let e = [d[0] / len, d[1] / len];
+        let perp = |v: [f64; 2]| [-v[1], v[0]];
+        let dm_by = |dpi: [f64; 2], dpj: [f64; 2]| {
+            let dd = sub(dpj, dpi);
+            let along = dot(e, dd);
+            perp([(dd[0] - e[0] * along) / len, (dd[1] - e[1] * along) / len])
+        };
+        Self {
+            p,
+            q,
+            e,
+            m: perp(e),
+            len,
+            dp: [g.dpsi[i], g.dalpha[i]],
+            dm: [dm_by(g.dpsi[i], g.dpsi[j]), dm_by(g.dalpha[i], g.dalpha[j])],
+        }
+    }
+
+    /// The offset s of `c` from the bar's line, where its foot falls along the bar (0 at p,
+    /// 1 at the far end), and ∂s/∂(north, east, ψ, α).
+    fn offset(&self, c: [f64; 2]) -> (f64, f64, [f64; 4]) {
+        let pc = sub(c, self.p);
+        let s = dot(self.m, pc);
+        let t = dot(self.e, pc) / self.len;
+        let by = |k: usize| dot(self.dm[k], pc) - dot(self.m, self.dp[k]);
+        (s, t, [-self.m[0], -self.m[1], by(0), by(1)])
+    }
+
+    /// The rows of this bar against `face`, as (slab corner, row, whether the bar crosses the
+    /// slab), `need` the distance to keep. A bar through the slab gives one row: the corner
+    /// on the side it is nearer to must go back across the bar's line (value −min(S⁺, S⁻) −
+    /// need, S± the largest offset on either side: continuous with the distance rows where a
+    /// corner reaches the bar). Otherwise each corner whose foot falls inside the bar gives
+    /// |s| − need.
+    fn rows(&self, face: &Face, need: f64, mut emit: impl FnMut(usize, Row, bool)) {
+        let corners = face.corners();
+        let off = corners.map(|c| self.offset(c));
+        if face.crossed_by(self.p, self.q) {
+            let (mut hi, mut lo) = (0, 0);
+            for (i, o) in off.iter().enumerate() {
+                if o.0 > off[hi].0 {
+                    hi = i;
+                }
+                if o.0 < off[lo].0 {
+                    lo = i;
+                }
+            }
+            // Back across on the side the slab reaches less far past the line.
+            let (i, sign) = if off[hi].0 <= -off[lo].0 {
+                (hi, -1.0)
+            } else {
+                (lo, 1.0)
+            };
+            let (s, _, g) = off[i];
+            emit(
+                i,
+                Row {
+                    value: sign * s - need,
+                    grad: g.map(|v| sign * v),
+                },
+                true,
+            );
+            return;
+        }
+        for (i, &(s, t, g)) in off.iter().enumerate() {
+            if t > 0.0 && t < 1.0 {
+                let sign = if s < 0.0 { -1.0 } else { 1.0 };
+                emit(
+                    i,
+                    Row {
+                        value: s.abs() - need,
+                        grad: g.map(|v| sign * v),
+                    },
+                    false,
+                );
+            }
+        }
+    }
+}
+
 impl Clearance {
     /// Rows for `prm`'s prop discs under `params`; buffers for 64 segments to start.
     pub fn new(params: ClearanceParams, prm: &VehicleParams) -> Self {
@@ -171,6 +335,7 @@ impl Clearance {
             prm: prm.clone(),
             faces: Vec::with_capacity(64),
             scratch: Vec::with_capacity(64),
+            arm_scratch: Vec::with_capacity(64),
         }
     }
 
@@ -231,9 +396,38 @@ impl Clearance {
         }
     }
 
-    /// How many rows a stage carries.
+    /// How many rows a stage carries: per disc its nearest segments, and with `arms` as many
+    /// again as two discs would have for the arms' nearest slab corners.
     pub fn rows_per_stage(&self) -> usize {
+        self.disc_rows() + self.arm_rows()
+    }
+
+    fn disc_rows(&self) -> usize {
         self.disc_count() * self.params.per_disc
+    }
+
+    fn arm_rows(&self) -> usize {
+        if self.params.arms {
+            2 * self.params.per_disc
+        } else {
+            0
+        }
+    }
+
+    /// Every arm row of `x` against every face, with whether its bar crosses the slab.
+    fn each_arm_row(&self, x: &State, mut f: impl FnMut(usize, usize, Row, bool)) {
+        if !self.params.arms {
+            return;
+        }
+        let g = discs(&self.prm, x);
+        for ends in ARM_ENDS {
+            let bar = ArmBar::new(&g, ends);
+            for (j, face) in self.faces.iter().enumerate() {
+                bar.rows(face, self.params.margin_m, |i, row, crossing| {
+                    f(j, i, row, crossing);
+                });
+            }
+        }
     }
 
     /// Fills `rows` (length [`Self::rows_per_stage`]) for the state `x`: per disc its nearest
@@ -265,13 +459,39 @@ impl Clearance {
                 });
             }
         }
+        // The arms: the nearest slab corners over both bars, one row per corner (folded, the
+        // two bars all but coincide: the nearer one's row).
+        let mut cand = std::mem::take(&mut self.arm_scratch);
+        cand.clear();
+        let look = self.params.look_radius_m - self.params.margin_m;
+        self.each_arm_row(x, |j, i, row, _| {
+            if row.value <= look {
+                cand.push((row.value, 4 * j + i, row));
+            }
+        });
+        cand.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let (base, slots) = (self.disc_rows(), self.arm_rows());
+        let mut r = 0;
+        for k in 0..cand.len() {
+            if r == slots {
+                break;
+            }
+            if cand[..k].iter().any(|c| c.1 == cand[k].1) {
+                continue;
+            }
+            rows[base + r] = Some(cand[k].2);
+            r += 1;
+        }
+        self.arm_scratch = cand;
     }
 
     /// The violation of state `x` against every segment: max over discs and segments of
-    /// (r_prop + margin − h)⁺, m.
+    /// (r_prop + margin − h)⁺, and with `arms` over the arms' rows of (−value)⁺, m.
     pub fn violation(&self, x: &State) -> f64 {
         let smallest = self.min_distance(x);
-        (self.required_m() - smallest).max(0.0)
+        let mut v = (self.required_m() - smallest).max(0.0);
+        self.each_arm_row(x, |_, _, row, _| v = v.max(-row.value));
+        v
     }
 
     /// The smallest signed distance of a disc centre to any segment, m (∞ with none).
@@ -308,28 +528,35 @@ impl Clearance {
             let g = discs(&self.prm, x);
             // A disc centre behind a face (inside the solid assumed there) is not moved: the
             // shortest way out may be through the obstacle's far side, which nothing has seen.
-            let behind = g.c[..self.disc_count()]
+            let mut behind = g.c[..self.disc_count()]
                 .iter()
                 .any(|&c| self.faces.iter().any(|f| f.signed_distance(c).0 < 0.0));
+            // So is an arm through a slab.
+            self.each_arm_row(x, |_, _, _, crossing| behind |= crossing);
             if behind {
                 break;
             }
             // Normal equations of Σ (h − need + n·Δ)² over the violated pairs.
             let (mut a, mut b) = ([[1e-9, 0.0], [0.0, 1e-9]], [0.0; 2]);
+            let mut add = |v: f64, n: [f64; 2]| {
+                if v < 0.0 {
+                    for r in 0..2 {
+                        for col in 0..2 {
+                            a[r][col] += n[r] * n[col];
+                        }
+                        b[r] -= n[r] * v;
+                    }
+                }
+            };
             for &c in &g.c[..self.disc_count()] {
                 for f in &self.faces {
                     let (h, n) = f.signed_distance(c);
-                    let v = h - need;
-                    if v < 0.0 {
-                        for r in 0..2 {
-                            for col in 0..2 {
-                                a[r][col] += n[r] * n[col];
-                            }
-                            b[r] -= n[r] * v;
-                        }
-                    }
+                    add(h - need, n);
                 }
             }
+            self.each_arm_row(x, |_, _, row, _| {
+                add(row.value - 1e-6, [row.grad[0], row.grad[1]]);
+            });
             let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
             let mut d = [
                 (a[1][1] * b[0] - a[0][1] * b[1]) / det,
@@ -389,6 +616,7 @@ mod tests {
             penalty: 100.0,
             face_depth_m: 0.2,
             body_discs: false,
+            arms: false,
         }
     }
 
@@ -517,6 +745,111 @@ mod tests {
         assert!((worst - (0.06 - c.required_m())).abs() < 1e-9, "{worst}");
     }
 
+    /// A folded vehicle (α = π/2: both arms on body x, rotors at north ±0.228), nose north at
+    /// the origin, and a 0.1 m face across north −0.05 … 0.05 at east `face_e`, seen from
+    /// `seen_from`; the clearance with the arms' rows.
+    fn folded_over_a_chord(face_e: f64, seen_from: [f64; 2]) -> (Clearance, State) {
+        let prm = VehicleParams::default();
+        let mut c = Clearance::new(
+            ClearanceParams {
+                arms: true,
+                ..params()
+            },
+            &prm,
+        );
+        let chord = Segment {
+            start_m: [-0.05, face_e],
+            end_m: [0.05, face_e],
+            cluster: 0,
+        };
+        c.set_segments(&[chord], seen_from);
+        let mut x = hover_state([0.0, 0.0, -1.0], 0.0);
+        x[ix::ALPHA] = std::f64::consts::FRAC_PI_2;
+        (c, x)
+    }
+
+    #[test]
+    fn an_arm_through_a_thin_pillar_between_the_props_is_a_violation() {
+        // GIVEN the face at east 0.02 seen from the east: its slab reaches west to −0.18, the
+        // arms (east 0) run through it, and the props, 0.178 m beyond its ends, keep their
+        // margin
+        let (mut c, x) = folded_over_a_chord(0.02, [0.0, 1.0]);
+        let props = Footprint::at(&c.prm, [0.0, 0.0], 0.0, std::f64::consts::FRAC_PI_2);
+        assert!(props
+            .rotors_m
+            .iter()
+            .all(|&p| c.faces[0].signed_distance(p).0 > c.required_m()));
+        assert!(c.min_distance(&x) > c.required_m());
+        // THEN the arm rows see it: the face's corners, 0.02 m east of the arms, must go
+        // back across them by the margin: a violation of 0.02 + 0.03
+        assert!((c.violation(&x) - 0.05).abs() < 1e-9, "{}", c.violation(&x));
+        let mut rows = vec![None; c.rows_per_stage()];
+        c.stage_rows(&x, &mut rows);
+        let worst = rows
+            .iter()
+            .flatten()
+            .min_by(|a, b| a.value.total_cmp(&b.value));
+        let worst = worst.expect("an arm row");
+        assert!((worst.value + 0.05).abs() < 1e-9, "{worst:?}");
+        // AND moving east, back to the side the face was seen from, is what clears it
+        assert!((worst.grad[1] - 1.0).abs() < 1e-12, "{worst:?}");
+        // AND without the arms' rows nothing is seen
+        let mut props_only = c.clone();
+        props_only.params.arms = false;
+        assert_eq!(props_only.violation(&x), 0.0);
+        // AND push-out leaves an arm through a slab where it is (the way out is unseen)
+        let mut y = x;
+        assert!(c.push_out(&mut y, 0.3) > 0.0);
+        assert_eq!(y, x);
+    }
+
+    #[test]
+    fn an_arm_beside_a_thin_pillar_keeps_only_the_margin() {
+        // GIVEN the face 0.06 m east of the arms, seen from the west (slab east of it)
+        let (c, mut x) = folded_over_a_chord(0.06, [0.0, -1.0]);
+        // THEN the arm, a bar, keeps 0.06 > margin: no violation (a disc of prop radius on
+        // the arm would see 0.05 m)
+        assert_eq!(c.violation(&x), 0.0);
+        // AND 0.01 m nearer than the margin is 0.01 m of violation, and push-out moves the
+        // vehicle west by it
+        x[ix::PE] = 0.04;
+        assert!((c.violation(&x) - 0.01).abs() < 1e-9, "{}", c.violation(&x));
+        assert_eq!(c.push_out(&mut x, 0.3), 0.0);
+        assert!((x[ix::PE] - 0.03).abs() < 1e-5, "{}", x[ix::PE]);
+    }
+
+    #[test]
+    fn arm_row_gradients_match_finite_differences_through_and_beside_a_slab() {
+        // Through the slab (one row from the crossing) and beside it (corner rows), turned and
+        // part unfolded so that every derivative is non-trivial.
+        for (face_e, seen_from) in [(0.02, [0.0, 1.0]), (0.06, [0.0, -1.0])] {
+            let (mut c, mut x) = folded_over_a_chord(face_e, seen_from);
+            x[ix::YAW] = 0.15;
+            x[ix::ALPHA] = 1.35;
+            let from = c.disc_rows();
+            let checked = check_rows_against_fd(&mut c, &x, from);
+            assert!(checked >= 4, "{checked} arm checks at east {face_e}");
+        }
+    }
+
+    #[test]
+    fn a_bar_crossing_a_slab_is_found_by_clipping() {
+        let face = Face {
+            a: [0.0, 0.0],
+            dir: [1.0, 0.0],
+            len_m: 1.0,
+            n: [0.0, 1.0],
+            depth_m: 0.2,
+        };
+        // Through, in front, behind, beside, and ending inside
+        assert!(face.crossed_by([0.5, 1.0], [0.5, -1.0]));
+        assert!(!face.crossed_by([-1.0, 0.1], [2.0, 0.1]));
+        assert!(!face.crossed_by([-1.0, -0.3], [2.0, -0.3]));
+        assert!(!face.crossed_by([1.1, 1.0], [1.1, -1.0]));
+        assert!(face.crossed_by([0.5, 1.0], [0.5, -0.1]));
+        assert!(face.crossed_by([-1.0, -0.1], [2.0, -0.1]));
+    }
+
     #[test]
     fn push_out_leaves_a_disc_behind_a_face_where_it_is() {
         // GIVEN the vehicle's centre 0.05 m behind a face seen from the west (inside the
@@ -552,8 +885,9 @@ mod tests {
         assert!(c.min_distance(&x).abs() < 1e-6);
     }
 
-    /// Finite-difference check of every row's gradient in (north, east, ψ, α).
-    fn check_rows_against_fd(c: &mut Clearance, x: &State) -> usize {
+    /// Finite-difference check of every row's gradient in (north, east, ψ, α); the number of
+    /// (row, direction) pairs checked among rows `from..`.
+    fn check_rows_against_fd(c: &mut Clearance, x: &State, from: usize) -> usize {
         let mut rows = vec![None; c.rows_per_stage()];
         c.stage_rows(x, &mut rows);
         let states = [ix::PN, ix::PE, ix::YAW, ix::ALPHA];
@@ -585,7 +919,7 @@ mod tests {
                     "row {r} d/dx{si}: exact {} fd {a}",
                     row.grad[g]
                 );
-                checked += 1;
+                checked += usize::from(r >= from);
             }
         }
         checked
@@ -600,8 +934,11 @@ mod tests {
             seg2 in proptest::array::uniform4(-1.2f64..1.2),
         ) {
             let prm = VehicleParams::default();
-            // With the body discs: every disc's rows (the props' among them) are checked.
-            let mut c = Clearance::new(ClearanceParams { body_discs: true, ..params() }, &prm);
+            // With the body discs and the arms: every kind of row is checked.
+            let mut c = Clearance::new(
+                ClearanceParams { body_discs: true, arms: true, ..params() },
+                &prm,
+            );
             let segs = [
                 Segment { start_m: [seg[0], seg[1]], end_m: [seg[2], seg[3]], cluster: 0 },
                 Segment { start_m: [seg2[0], seg2[1]], end_m: [seg2[2], seg2[3]], cluster: 1 },
@@ -611,7 +948,7 @@ mod tests {
             x[ix::ALPHA] = alpha;
             // Two segments within 2.4 m: at least one row exists and is checked in some
             // direction (the chance that all four directions of all rows sit on kinks is nil).
-            proptest::prop_assert!(check_rows_against_fd(&mut c, &x) > 0);
+            proptest::prop_assert!(check_rows_against_fd(&mut c, &x, 0) > 0);
         }
     }
 

@@ -126,6 +126,7 @@ impl Ocp {
                 penalty: mpc.clearance_penalty,
                 face_depth_m: mpc.clearance_face_depth_m,
                 body_discs: mpc.clearance_body_discs,
+                arms: mpc.clearance_arms,
             };
             Clearance::new(params, prm)
         });
