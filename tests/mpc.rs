@@ -487,3 +487,97 @@ fn reset_forgets_the_push() {
     let out = plan(&mut planner, x, &[], &wps, 5.0);
     assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
 }
+
+#[test]
+fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
+    // GIVEN the vehicle at rest 0.6 m before a wall across its straight reference, the wall's
+    // gap 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled)
+    let wall = |a: [f64; 2], b: [f64; 2], cluster| Segment {
+        start_m: a,
+        end_m: b,
+        cluster,
+    };
+    let segs = [
+        wall([1.0, -3.0], [1.0, 0.3], 0),
+        wall([1.0, 0.8], [1.0, 3.0], 1),
+    ];
+    let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
+    let x0 = hover_state([0.4, 0.0, -1.2], 0.0);
+    let mut cfg = config(25);
+    cfg.mpc.stall_escape = false;
+    let off = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    cfg.mpc.stall_escape = true;
+    let on = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert!(off.status.is_success() && on.status.is_success());
+    // THEN the second start was solved and its work counted with the first's
+    assert!(
+        on.iterations > off.iterations,
+        "{} vs {}",
+        on.iterations,
+        off.iterations
+    );
+    assert!(on.qp_iterations > off.qp_iterations);
+    // AND the plan kept is never worse than the first start's (cost plus clearance penalty),
+    // and where it is no better it is the first start's own plan
+    let penalty = cfg.mpc.clearance_penalty;
+    let score = |o: &PlannerOutput| o.cost.total() + penalty * o.clearance_slack_m;
+    assert!(
+        score(&on) <= score(&off) + 1e-9,
+        "{} vs {}",
+        score(&on),
+        score(&off)
+    );
+    if score(&on) >= score(&off) - 1e-9 {
+        assert_eq!(on.plan.x, off.plan.x);
+    }
+}
+
+#[test]
+fn a_new_reference_is_planned_from_the_next_cycle() {
+    // GIVEN a planner that has planned towards a goal 3 m north
+    let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    let north = [[0.0, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let east = [[0.0, 0.0, 1.2], [0.0, 3.0, 1.2]];
+    let mut planner = Planner::new(&config(25));
+    let first = plan(&mut planner, x0, &[], &north, 0.0);
+    let end = |o: &PlannerOutput| *o.plan.x.last().expect("nodes");
+    assert!(end(&first)[ix::PN] > 0.3 && end(&first)[ix::PE].abs() < 0.05);
+    // WHEN the next cycle brings a reference 3 m east THEN that cycle plans east, AND the
+    // one after, with the reference unchanged, keeps planning east
+    for (c, t) in [0.1, 0.2].into_iter().enumerate() {
+        let out = plan(&mut planner, x0, &[], &east, t);
+        let x = end(&out);
+        assert!(x[ix::PE] > 0.3 && x[ix::PN].abs() < 0.1, "cycle {c}: {x:?}");
+    }
+}
+
+#[test]
+fn an_unfinished_iterate_warm_starts_the_next_cycle() {
+    // GIVEN a cold cap of one SQP iteration, far too few for the window from rest at 0.6 m/s
+    // off the slot's axis, and a warm cap of six
+    let mut cfg = config(25);
+    cfg.mpc.max_sqp_iterations = 1;
+    cfg.mpc.warm_sqp_iterations = 6;
+    let segs = window_segments();
+    let wps = [[-1.5, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let mut x0 = hover_state([0.6, 0.1, -1.2], 0.0);
+    x0[ix::VN] = 0.6;
+    let mut planner = Planner::new(&cfg);
+    let first = plan(&mut planner, x0, &segs, &wps, 0.0);
+    let second = plan(&mut planner, x0, &segs, &wps, 0.1);
+    // THEN the first cycle, unfinished and with no plan before it, flies the braking plan
+    assert!(
+        matches!(first.status, PlanStatus::Fallback { .. }),
+        "{:?}",
+        first.status
+    );
+    assert_eq!(first.iterations, 1);
+    // AND the next cycle carries on from the unfinished iterate, a warm solve under the
+    // warm cap, not a cold start from scratch under the cold cap of one
+    assert!(
+        second.iterations > 1,
+        "{:?} {}",
+        second.status,
+        second.iterations
+    );
+}
