@@ -259,3 +259,30 @@ fn a_wall_seen_late_at_speed_flies_the_plan_that_stops_short_not_the_blind_braki
         x0 = out.plan.x[1];
     }
 }
+
+#[test]
+fn a_wall_seen_late_by_a_failed_solve_flies_the_braking_plan_not_the_failed_iterate() {
+    // GIVEN the same wall seen late at 1.5 m/s, braking capped at 1 m/s² so that the braking
+    // plan runs into it, but a state no QP can bring inside the tilt bound (rolled 2.5 rad):
+    // the solve fails, and its iterate is no plan at all
+    let mut cfg = config(true);
+    cfg.mpc.acceptable_clearance_violation_m = 0.0;
+    cfg.safety.brake_decel_mps2 = 1.0;
+    cfg.safety.brake_decel_max_mps2 = 1.0;
+    let segs = [seg([0.6, -3.0], [0.6, 3.0])];
+    let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[ix::VN] = 1.5;
+    x0[ix::ROLL] = 2.5;
+    let mut p = Planner::new(&cfg);
+    let out = step(&mut p, x0, &segs, &wps, 0.0);
+    // THEN the braking plan is flown, however deep it runs: only a solve whose dynamics hold
+    // may be flown instead of it
+    assert!(
+        matches!(out.status, PlanStatus::Fallback { .. }),
+        "{:?}",
+        out.status
+    );
+    let decel = (out.plan.x[0][ix::VN] - out.plan.x[5][ix::VN]) / 0.5;
+    assert!((decel - 1.0).abs() < 1e-6, "braking at {decel} m/s²");
+}

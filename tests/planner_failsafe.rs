@@ -97,6 +97,14 @@ fn is_fallback(s: &PlanStatus) -> bool {
     matches!(s, PlanStatus::Fallback { .. })
 }
 
+/// Why a fallback fell back ("" for any other status).
+fn fallback_reason(s: &PlanStatus) -> &str {
+    match s {
+        PlanStatus::Fallback { reason } => reason,
+        _ => "",
+    }
+}
+
 /// Three good cycles in closed loop on the model (each flies the first stage of its plan);
 /// returns the last output and its time.
 fn good_cycles(p: &mut Planner) -> (PlannerOutput, f64) {
@@ -262,6 +270,11 @@ fn failures_fly_the_shifted_plan_then_brake_holding_the_joint_then_recover() {
     let out = step(&mut p, x0, t);
     // THEN the braking plan: speed falls at brake_decel_mps2, the joint stays folded
     assert!(is_fallback(&out.status), "failure {K}: {:?}", out.status);
+    let why = fallback_reason(&out.status);
+    assert!(
+        why.starts_with(&format!("{K} consecutive failures")),
+        "{why}"
+    );
     assert!(!out.status.is_success());
     assert_brakes_and_holds(&cfg, &out, &x0);
 
@@ -304,8 +317,10 @@ fn a_failure_without_a_previous_plan_brakes_at_once() {
     let mut p = Planner::new(&cfg);
     let x0 = unrecoverable(&hover_state([1.0, -2.0, -1.5], 0.7), [0.3, 0.4, -0.1]);
     let out = step(&mut p, x0, 0.0);
-    // THEN it brakes and holds, joint folded
+    // THEN it brakes and holds, joint folded, and says why
     assert!(is_fallback(&out.status), "{:?}", out.status);
+    let why = fallback_reason(&out.status);
+    assert!(why.starts_with("no previous plan"), "{why}");
     assert_brakes_and_holds(&cfg, &out, &x0);
     assert!(
         p.take_failed_qp().is_some(),
@@ -643,4 +658,20 @@ fn the_plan_is_timed_from_the_cycle_and_its_timings_from_the_clock() {
         "{:?} vs {total}",
         out.timings
     );
+}
+
+#[test]
+fn a_clock_that_steps_back_starts_a_new_braking_plan_from_the_measured_state() {
+    // GIVEN a braking plan started at t = 1 s, moving north
+    let cfg = config();
+    let mut p = Planner::new(&cfg);
+    let x0 = unrecoverable(&hover_state([1.0, 0.0, -1.2], 0.0), [0.4, 0.0, 0.0]);
+    assert!(is_fallback(&step(&mut p, x0, 1.0).status));
+    // WHEN the next failing cycle is stamped 0.5 s earlier (a clock that jumped back), the
+    // vehicle 1 m east and moving east
+    let x1 = unrecoverable(&hover_state([1.0, 1.0, -1.2], 0.0), [0.0, 0.4, 0.0]);
+    let out = step(&mut p, x1, 0.5);
+    // THEN it does not fly the old plan on: it brakes from the state it was given
+    assert!(is_fallback(&out.status), "{:?}", out.status);
+    assert_brakes_and_holds(&cfg, &out, &x1);
 }
