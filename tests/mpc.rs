@@ -581,3 +581,36 @@ fn an_unfinished_iterate_warm_starts_the_next_cycle() {
         second.iterations
     );
 }
+
+#[test]
+fn unfinished_iterates_are_not_carried_from_failure_to_failure() {
+    // GIVEN a cold cap of one SQP iteration, a warm cap of six, every failure braking
+    // (K = 1) and plans accepted only once their dynamics hold to the KKT tolerance
+    let mut cfg = config(25);
+    cfg.mpc.max_sqp_iterations = 1;
+    cfg.mpc.warm_sqp_iterations = 6;
+    cfg.mpc.acceptable_feasibility_tol = cfg.mpc.feasibility_tol;
+    cfg.safety.fallback_after_failures = 1;
+    let segs = window_segments();
+    let wps = [[-1.5, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let mut x0 = hover_state([0.6, 0.1, -1.2], 0.0);
+    x0[ix::VN] = 0.6;
+    let mut planner = Planner::new(&cfg);
+    let outs: Vec<PlannerOutput> = (0..3)
+        .map(|c| plan(&mut planner, x0, &segs, &wps, 0.1 * c as f64))
+        .collect();
+    let its: Vec<usize> = outs.iter().map(|o| o.iterations).collect();
+    // THEN the first two cycles fail unfinished: the first cold, the second warm from the
+    // first's iterate
+    for (c, o) in outs[..2].iter().enumerate() {
+        assert!(
+            matches!(o.status, PlanStatus::Fallback { .. }),
+            "cycle {c}: {:?}",
+            o.status
+        );
+    }
+    assert_eq!(its[0], 1, "{its:?}");
+    assert!(its[1] > 1, "{its:?}");
+    // AND the third starts cold: an iterate unfinished twice in a row is not carried again
+    assert_eq!(its[2], 1, "{its:?}");
+}

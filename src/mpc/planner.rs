@@ -327,7 +327,14 @@ impl Planner {
             .flatten()
             .chain(self.u.iter().flatten())
             .all(|v| v.is_finite());
-        self.carry = finite && !rep.acceptable && !matches!(rep.status, SqpStatus::QpFailed(_));
+        // An unfinished iterate warm-starts the next cycle only after a good cycle: carried on
+        // from failure to failure, four warm iterations a cycle never caught up with the
+        // moving problem (forest_5, 3 cm noise, seed 7: 101 failures in a row, the vehicle
+        // held for 46 s), where a cold start under the cold cap converges.
+        self.carry = finite
+            && !rep.acceptable
+            && !matches!(rep.status, SqpStatus::QpFailed(_))
+            && self.failures == 0;
         if self.carry {
             self.carry_x.copy_from_slice(&self.x);
             self.carry_u.copy_from_slice(&self.u);
