@@ -624,10 +624,12 @@ fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
 
 #[test]
 fn the_plan_is_timed_from_the_cycle_and_its_timings_from_the_clock() {
-    // GIVEN a clock that advances 1 ms at every read, and a cycle at t = 0.7 s
+    // GIVEN a clock that reads 100 s first and advances 1 ms at every read (not 0: a sum
+    // for a difference would pass), and a cycle at t = 0.7 s
     let cfg = config();
     let mut p = Planner::new(&cfg);
     let clock = FakeClock::new(1e-3);
+    clock.t.set(100.0);
     let x = hover_state([0.0, 0.0, -1.2], 0.0);
     let out = p
         .step(&PlannerInput {
