@@ -415,13 +415,13 @@ impl Clearance {
     }
 
     /// Every arm row of `x` against every face, with whether its bar crosses the slab.
-    fn each_arm_row(&self, x: &State, mut f: impl FnMut(usize, usize, Row, bool)) {
+    /// `g`: the discs of the state, computed once by the caller.
+    fn each_arm_row(&self, g: &Discs, mut f: impl FnMut(usize, usize, Row, bool)) {
         if !self.params.arms {
             return;
         }
-        let g = discs(&self.prm, x);
         for ends in ARM_ENDS {
-            let bar = ArmBar::new(&g, ends);
+            let bar = ArmBar::new(g, ends);
             for (j, face) in self.faces.iter().enumerate() {
                 bar.rows(face, self.params.margin_m, |i, row, crossing| {
                     f(j, i, row, crossing);
@@ -464,7 +464,7 @@ impl Clearance {
         let mut cand = std::mem::take(&mut self.arm_scratch);
         cand.clear();
         let look = self.params.look_radius_m - self.params.margin_m;
-        self.each_arm_row(x, |j, i, row, _| {
+        self.each_arm_row(&g, |j, i, row, _| {
             if row.value <= look {
                 cand.push((row.value, 4 * j + i, row));
             }
@@ -490,7 +490,7 @@ impl Clearance {
     pub fn violation(&self, x: &State) -> f64 {
         let smallest = self.min_distance(x);
         let mut v = (self.required_m() - smallest).max(0.0);
-        self.each_arm_row(x, |_, _, row, _| v = v.max(-row.value));
+        self.each_arm_row(&discs(&self.prm, x), |_, _, row, _| v = v.max(-row.value));
         v
     }
 
@@ -532,7 +532,7 @@ impl Clearance {
                 .iter()
                 .any(|&c| self.faces.iter().any(|f| f.signed_distance(c).0 < 0.0));
             // So is an arm through a slab.
-            self.each_arm_row(x, |_, _, _, crossing| behind |= crossing);
+            self.each_arm_row(&g, |_, _, _, crossing| behind |= crossing);
             if behind {
                 break;
             }
@@ -554,7 +554,7 @@ impl Clearance {
                     add(h - need, n);
                 }
             }
-            self.each_arm_row(x, |_, _, row, _| {
+            self.each_arm_row(&g, |_, _, row, _| {
                 add(row.value - 1e-6, [row.grad[0], row.grad[1]]);
             });
             let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
