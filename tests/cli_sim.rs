@@ -71,13 +71,10 @@ fn leg(dir: &Scratch, name: &str, goal_n: f64, duration_s: f64, expect: &str) ->
 
 /// The `--json -` document, which follows the summary on stdout: from the first line that
 /// opens an object or an array.
+/// The `--json -` document: stdout carries it alone (the summary goes to stderr).
 fn metrics(stdout: &str) -> Value {
-    let start = stdout
-        .lines()
-        .position(|l| l == "{" || l == "[")
-        .unwrap_or_else(|| panic!("no JSON in {stdout}"));
-    let json = stdout.lines().skip(start).collect::<Vec<_>>().join("\n");
-    serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"))
+    serde_json::from_str(stdout)
+        .unwrap_or_else(|e| panic!("stdout is not one JSON document: {e}: {stdout}"))
 }
 
 fn f(v: &Value, key: &str) -> f64 {
@@ -96,7 +93,7 @@ fn met_expectations_exit_0_with_the_json_metrics() {
     );
     let (code, out, err) = run(bin().args(["sim", p(&s), "--seed", "7", "--json", "-"]));
     assert_eq!(code, 0, "{out}\n{err}");
-    assert!(out.contains("expectations: PASS"), "{out}");
+    assert!(err.contains("expectations: PASS"), "{err}");
     let m = metrics(&out);
     let keys: Vec<&str> = m.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     assert_eq!(
@@ -202,7 +199,7 @@ fn unmet_expectations_exit_1_naming_them() {
     );
     let (code, out, err) = run(bin().args(["sim", p(&s), "--json", "-"]));
     assert_eq!(code, 1, "{out}\n{err}");
-    assert!(out.contains("expectations: FAIL ("), "{out}");
+    assert!(err.contains("expectations: FAIL ("), "{err}");
     let m = metrics(&out);
     assert_eq!(
         (
@@ -232,7 +229,8 @@ fn all_exits_1_when_one_scenario_fails_and_0_when_all_pass() {
     std::fs::copy(&met, all.join("a.toml")).unwrap();
     let (code, out, err) = run(bin().args(["sim", "--all", p(&all), "--json", "-"]));
     assert_eq!(code, 0, "{out}\n{err}");
-    assert!(out.contains("| all_met | on | yes |"), "{out}");
+    assert!(err.contains("| all_met | on | yes |"), "{err}");
+    assert_eq!(metrics(&out).as_array().map(Vec::len), Some(1), "{out}");
     let unmet = leg(&dir, "all_unmet", 1.5, 1.0, "reach_goal = true");
     std::fs::copy(&unmet, all.join("b.toml")).unwrap();
     let (code, out, err) = run(bin().args(["sim", "--all", p(&all), "--json", "-"]));
@@ -245,7 +243,7 @@ fn all_exits_1_when_one_scenario_fails_and_0_when_all_pass() {
         .map(|r| r["scenario"].as_str().unwrap())
         .collect();
     assert_eq!(names, ["all_met", "all_unmet"]);
-    assert!(out.contains("| all_unmet | on | no |"), "{out}");
+    assert!(err.contains("| all_unmet | on | no |"), "{err}");
 }
 
 #[test]
@@ -423,12 +421,17 @@ fn a_record_write_error_in_mid_flight_is_reported_and_the_file_reads_to_it() {
         "reported once: {err}"
     );
     assert!(err.contains("the flight record is incomplete"), "{err}");
-    // (The command fails before it writes --json; the summary says how the flight went.)
+    // (The summary and --json are written before the record is finished: neither is lost.)
     assert!(
-        out.contains(&format!("planner: {cycles} cycles,")),
-        "the flight went on: {out}"
+        err.contains(&format!("planner: {cycles} cycles,")),
+        "the flight went on: {err}"
     );
-    assert!(out.contains("expectations: PASS"), "{out}");
+    assert!(err.contains("expectations: PASS"), "{err}");
+    assert_eq!(
+        metrics(&out)["planner"]["cycles"].as_u64(),
+        Some(cycles),
+        "{out}"
+    );
     assert_eq!(std::fs::metadata(&cut).unwrap().len(), limit_kib * 1024);
 
     // AND the file replays up to the cut, saying it was cut short

@@ -296,10 +296,12 @@ fn sitl_flies_open_field_through_the_link_and_prints_the_summary() {
         "{text}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(text.contains("expectations: PASS"), "{text}");
-    assert!(text.contains("link: OFFBOARD at 1.50 s"), "{text}");
-    let json = &text[text.find("{\n").expect("json")..];
-    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    // --json -: stdout is the document alone, the summary is on stderr.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("expectations: PASS"), "{err}");
+    assert!(err.contains("link: OFFBOARD at 1.50 s"), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
     assert_eq!(v["link"]["final_phase"], "Active");
     assert_eq!(v["metrics"]["reached_goal"], true);
 }

@@ -175,10 +175,20 @@ fn sim_all_flies_a_folder_through_the_same_engine() {
     let _ = std::fs::remove_dir_all(&dir);
     // 2 s is too short to arrive: the expectations are not met (exit 1), the table is there.
     assert_eq!(code, 1, "{err}");
-    let names: Vec<&str> = out
+    // --json -: the table on stderr, the rows as JSON on stdout, in the same order.
+    let names: Vec<&str> = err
         .lines()
         .filter_map(|l| l.strip_prefix("| "))
         .filter_map(|l| l.split(" |").next())
         .collect();
-    assert_eq!(names, ["scenario", "narrow_window", "open_field"], "{out}");
+    assert_eq!(names, ["scenario", "narrow_window", "open_field"], "{err}");
+    let rows: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let json_names: Vec<&str> = rows
+        .as_array()
+        .expect("rows")
+        .iter()
+        .filter_map(|r| r["scenario"].as_str())
+        .collect();
+    assert_eq!(json_names, names[1..], "{out}");
 }

@@ -32,6 +32,33 @@ pub fn listen_addr(s: &str) -> anyhow::Result<std::net::SocketAddr> {
         .ok_or_else(|| bad("no address".into()))
 }
 
+/// Prints a run's summary and writes its `--json` document: to the file named, or with `-` to
+/// stdout, which then carries the JSON alone (the summary goes to stderr) so it pipes into a
+/// JSON reader.
+///
+/// # Errors
+/// A document that cannot be serialized, a file that cannot be written (naming it).
+pub fn report(
+    summary: &str,
+    json: Option<&str>,
+    doc: &impl serde::Serialize,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
+    match json {
+        Some("-") => {
+            eprintln!("{summary}");
+            println!("{}", serde_json::to_string_pretty(doc)?);
+        }
+        Some(file) => {
+            println!("{summary}");
+            std::fs::write(file, serde_json::to_string_pretty(doc)?)
+                .with_context(|| format!("{file}: cannot write"))?;
+        }
+        None => println!("{summary}"),
+    }
+    Ok(())
+}
+
 /// The line that tells where the live view is.
 pub fn live_banner(addr: std::net::SocketAddr) -> String {
     format!(

@@ -33,19 +33,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let cfg = config(args, &log)?;
     let waypoints = waypoints(args, &mut log)?;
     let report = replay::replay(&log, &cfg, &waypoints, args.budget, &WallClock::new());
-    let text = summary(&report);
-    match args.json {
-        Some("-") => {
-            eprintln!("{text}");
-            println!("{}", serde_json::to_string_pretty(&report)?);
-        }
-        Some(file) => {
-            println!("{text}");
-            std::fs::write(file, serde_json::to_string_pretty(&report)?)
-                .with_context(|| format!("{file}: cannot write"))?;
-        }
-        None => println!("{text}"),
-    }
+    super::report(&summary(&report), args.json, &report)?;
     Ok(())
 }
 

@@ -208,20 +208,13 @@ pub fn run_one(path: Option<&Path>, args: &SimArgs, out: &Outputs) -> Result<boo
         world.name, world.duration_s, world.description
     );
     let (res, timeline) = fly(&world, args, rec.as_mut(), live.as_ref());
-    println!("{}", summary(&res.metrics));
+    // The summary and the metrics first: a record that cannot be finished loses neither.
+    super::report(&summary(&res.metrics), json, &res.metrics)?;
     if let Some(l) = live {
         eprintln!("{}", live_summary(&l.close()));
     }
     if let Some(r) = rec {
         r.finish()?;
-    }
-    if let Some(j) = json {
-        let text = serde_json::to_string_pretty(&res.metrics)?;
-        if j == "-" {
-            println!("{text}");
-        } else {
-            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
-        }
     }
     if let Some(p) = png {
         super::sim_picture::picture(&world, &res, timeline, p)?;
@@ -236,15 +229,7 @@ pub fn run_all(dir: &Path, args: &SimArgs, json: Option<&str>, jobs: usize) -> R
     let files = super::sweep_plan::scenario_files(dir)?;
     eprintln!("flying {} scenarios on {jobs} thread(s) …", files.len());
     let rows = super::sweep::fly_suite(&files, &args.effective(), jobs)?;
-    println!("{}", table(&rows));
-    if let Some(j) = json {
-        let text = serde_json::to_string_pretty(&rows)?;
-        if j == "-" {
-            println!("{text}");
-        } else {
-            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
-        }
-    }
+    super::report(&table(&rows), json, &rows)?;
     Ok(rows.iter().all(|m| m.expect_met))
 }
 

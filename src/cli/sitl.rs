@@ -110,21 +110,15 @@ pub fn run(
         }
     })
     .context("sitl: loopback UDP")?;
-    println!("{}\n{}", summary(&res.metrics), link_summary(&res.link));
+    // The summary and the metrics first: a record that cannot be finished loses neither.
+    let text = format!("{}\n{}", summary(&res.metrics), link_summary(&res.link));
+    let doc = serde_json::json!({ "metrics": res.metrics, "link": res.link });
+    super::report(&text, json, &doc)?;
     if let Some(l) = live {
         eprintln!("{}", live_summary(&l.close()));
     }
     if let Some(r) = rec {
         r.finish()?;
-    }
-    if let Some(j) = json {
-        let v = serde_json::json!({ "metrics": res.metrics, "link": res.link });
-        let text = serde_json::to_string_pretty(&v)?;
-        if j == "-" {
-            println!("{text}");
-        } else {
-            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
-        }
     }
     Ok(res.metrics.expect_met)
 }
@@ -195,15 +189,8 @@ pub fn serve(a: &ServeArgs) -> Result<bool> {
         signal_hook::flag::register(sig, Arc::clone(&stop)).context("signal handler")?;
     }
     let res = px4_sitl::serve(&world, &cfg, &opts, &stop)?;
-    println!("{}\n{}", summary(&res.metrics), served_summary(&res.link));
-    if let Some(j) = a.json {
-        let v = serde_json::json!({ "metrics": res.metrics, "served": res.link });
-        let text = serde_json::to_string_pretty(&v)?;
-        if j == "-" {
-            println!("{text}");
-        } else {
-            std::fs::write(j, text).with_context(|| format!("{j}: cannot write"))?;
-        }
-    }
+    let text = format!("{}\n{}", summary(&res.metrics), served_summary(&res.link));
+    let doc = serde_json::json!({ "metrics": res.metrics, "served": res.link });
+    super::report(&text, a.json, &doc)?;
     Ok(res.metrics.expect_met)
 }
