@@ -89,7 +89,7 @@ fn advance(ap: &mut SimAutopilot, secs: f64, sp: Option<&Setpoint>) {
     for k in 0..n {
         if let Some(s) = sp {
             if k % 17 == 0 {
-                ap.handle(&header(), &codec::position_target(s, 0.5, 0, AP));
+                ap.handle(&header(), &codec::position_target(s, 0.5, 0, AP, false));
             }
         }
         ap.advance();
@@ -131,17 +131,67 @@ fn simulated_autopilot_refuses_offboard_without_a_stream_and_drops_it_when_lost(
     assert_eq!(ap.main_mode(), codec::PX4_MAIN_MODE_AUTO);
 }
 
+/// The yaw error after 3 s of OFFBOARD setpoints that turn at 1 rad/s and carry that rate,
+/// sent with it or with it marked ignored.
+fn yaw_lag_in_a_turn(with_rate: bool) -> f64 {
+    let cfg = Config::default();
+    let mut ap = SimAutopilot::new(&cfg, hover_state([0.0, 0.0, -1.2], 0.0));
+    let turn = |t: f64| Setpoint {
+        p_ned_m: [0.0, 0.0, -1.2],
+        yaw_rad: t,
+        yaw_rate_radps: 1.0,
+        ..Setpoint::default()
+    };
+    advance(&mut ap, 1.2, Some(&turn(0.0)));
+    assert_eq!(set_mode(&mut ap, 6), MavResult::MAV_RESULT_ACCEPTED);
+    let arm = codec::command_long(
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        codec::arm_params(true),
+        AP,
+        0,
+    );
+    ap.handle(&header(), &arm);
+    let dt = ap.plant_dt_s();
+    let steps = (3.0 / dt).round() as usize;
+    for k in 0..steps {
+        if k % 10 == 0 {
+            let sp = turn(k as f64 * dt);
+            ap.handle(
+                &header(),
+                &codec::position_target(&sp, 0.5, 0, AP, with_rate),
+            );
+        }
+        ap.advance();
+    }
+    assert!(ap.armed() && ap.main_mode() == 6);
+    (steps as f64 * dt - ap.state()[ix::YAW]).abs()
+}
+
+#[test]
+fn a_turning_setpoint_is_followed_with_its_yaw_rate_fed_forward() {
+    // GIVEN setpoints whose yaw turns at 1 rad/s THEN with the yaw rate sent the autopilot keeps
+    // up (within the 20 ms between setpoints, 0.02 rad), and with it marked ignored it lags by
+    // a multiple.
+    let (with, without) = (yaw_lag_in_a_turn(true), yaw_lag_in_a_turn(false));
+    assert!(with < 0.05, "lag with the rate fed forward: {with} rad");
+    assert!(
+        without > 3.0 * with && without > 0.1,
+        "without: {without} rad, with: {with} rad"
+    );
+}
+
 #[test]
 fn simulated_autopilot_rejects_setpoints_in_another_frame_or_mask() {
     let cfg = Config::default();
     let mut ap = SimAutopilot::new(&cfg, hover_state([0.0, 0.0, -1.2], 0.0));
     let MavMessage::SET_POSITION_TARGET_LOCAL_NED(good) =
-        codec::position_target(&Setpoint::default(), 0.5, 0, AP)
+        codec::position_target(&Setpoint::default(), 0.5, 0, AP, true)
     else {
         panic!()
     };
     let mut bad = good.clone();
-    bad.type_mask = mavlink::dialects::common::PositionTargetTypemask::from_bits_retain(0);
+    // Position only (PX4's 0x0DF8): not what the companion sends.
+    bad.type_mask = mavlink::dialects::common::PositionTargetTypemask::from_bits_retain(0x0DF8);
     ap.handle(&header(), &MavMessage::SET_POSITION_TARGET_LOCAL_NED(bad));
     let mut bad = good.clone();
     bad.coordinate_frame = mavlink::dialects::common::MavFrame::MAV_FRAME_BODY_FRD;

@@ -272,7 +272,11 @@ fn every_message_we_send_decodes_back_with_its_fields() {
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) => {
                 seen[1] += 1;
-                assert_eq!(p.type_mask.bits(), 2048);
+                assert_eq!(
+                    p.type_mask.bits(),
+                    2048,
+                    "all but the yaw rate (off by default)"
+                );
                 assert_eq!(p.coordinate_frame, MavFrame::MAV_FRAME_LOCAL_NED);
                 assert_eq!((p.target_system, p.target_component), (1, 1));
             }

@@ -145,7 +145,43 @@ fn assert_within_bounds(out: &PlannerOutput, cfg: &Config) {
         assert!(x[ix::ROLL].abs() <= tilt && x[ix::PITCH].abs() <= tilt);
         assert!(x[ix::ALPHA] >= -1e-6 && x[ix::ALPHA] <= v.joint_max_rad + 1e-6);
         assert!(x[ix::ALPHA_DOT].abs() <= v.servo_rate_max_radps + 1e-6);
+        let r_max = cfg.mpc.yaw_rate_max_radps;
+        assert!(
+            r_max == 0.0 || x[ix::R].abs() <= r_max + 1e-6,
+            "yaw rate {}",
+            x[ix::R]
+        );
     }
+}
+
+#[test]
+fn a_turn_is_planned_within_the_yaw_rate_bound_and_would_be_faster_without_it() {
+    // A reference that leaves east from a vehicle facing north: the travel yaw turns by π/2.
+    let fastest = |r_max: f64| {
+        let mut cfg = config(25);
+        cfg.mpc.yaw_rate_max_radps = r_max;
+        let mut p = Planner::new(&cfg);
+        let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+        let out = plan(&mut p, x0, &[], &[[0.0, 0.0, 1.2], [0.0, 2.0, 1.2]], 0.0);
+        assert!(out.status.is_success(), "{:?}", out.status);
+        assert_within_bounds(&out, &cfg);
+        let r = out.plan.x[1..]
+            .iter()
+            .map(|x| x[ix::R].abs())
+            .fold(0.0, f64::max);
+        (r, out.plan.x[5][ix::YAW], out.plan.x[25][ix::YAW])
+    };
+    let (free, early_free, _) = fastest(0.0);
+    let (bounded, early, end) = fastest(0.6);
+    assert!(
+        free > 0.6 + 0.1,
+        "test set-up: the free turn peaks at {free} rad/s"
+    );
+    assert!(bounded <= 0.6 + 1e-6, "{bounded}");
+    // Bounded, it turns slower and still ends facing the path. (The bound is on the body
+    // rate r: tilted, dψ/dt = (q sin φ + r cos φ)/cos θ differs from it.)
+    assert!(early < early_free - 0.1, "{early} vs {early_free}");
+    assert!(end > 1.2, "{end}");
 }
 
 #[test]

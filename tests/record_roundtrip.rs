@@ -91,6 +91,7 @@ fn run_records() -> Vec<Record> {
             acceleration_ned_mps2: [0.0; 3],
             yaw_rad: 0.3,
             joint_rad: 0.7,
+            yaw_rate_radps: -0.4,
         };
         out.push(Record::Setpoint {
             log_time_s: t,

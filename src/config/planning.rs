@@ -93,6 +93,11 @@ section! {
         levenberg_marquardt: f64 = 1e-4, (0 <= x <= 1);
         /// Roll and pitch bound on x_1 … x_N, degrees (the follower clamps tilt at 30).
         tilt_max_deg: f64 = 30.0, (0 < x <= 89);
+        /// Body yaw-rate bound |r| on x_1 … x_N, rad/s (0 = none, the default): folded, the
+        /// vehicle is long, and a plan that turns faster than the autopilot's yaw loop follows
+        /// swings a prop off its plan. Measured at 1 rad/s on 72 random-forest flights with
+        /// the yaw-rate feed-forward: no fewer contacts (5 against 3), so it is off.
+        yaw_rate_max_radps: f64 = 0.0, (0 <= x <= 20);
         /// Clarabel's iteration cap per QP.
         qp_max_iterations: u32 = 50, (5 <= x <= 1000);
         /// Clarabel's gap and feasibility tolerance for the SQP's subproblems.

@@ -133,6 +133,12 @@ section! {
         /// deviation from the line): lead 0 → 2.9 m, 0.1 → 1.06, 0.2 → 0.32, 0.3 → 0.09, 0.4 →
         /// 0.03 m; 0.3 and 0.4 pass all six scenarios.
         setpoint_lead_s: f64 = 0.35, (0 <= x <= 1);
+        /// Send the plan's yaw rate with each setpoint (`type_mask` 0), which PX4's attitude
+        /// controller feeds forward; off, it is ignored (`type_mask` 2048). Measured in the
+        /// simulator: 0.5 m/s² gusts on random forests 6 → 2 contacts in 36, but 3 cm range
+        /// noise on the window and pillars 0 → 3 in 48 (the noisy plans' yaw jitter is fed
+        /// forward too), so it is off.
+        yaw_rate_feedforward: bool = false, (any);
         /// SET_POSITION_TARGET_LOCAL_NED stream rate, Hz (fixed, from the latest plan).
         setpoint_rate_hz: f64 = 30.0, (20 <= x <= 50);
         /// Setpoints stream this long before OFFBOARD is requested (PX4 wants > 2 Hz for > 1 s),

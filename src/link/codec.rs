@@ -19,9 +19,12 @@ use std::f64::consts::FRAC_PI_4;
 pub const COMPANION_COMPONENT_ID: u8 = 191;
 /// The autopilot's component id (MAV_COMP_ID_AUTOPILOT1).
 pub const AUTOPILOT_COMPONENT_ID: u8 = 1;
-/// SET_POSITION_TARGET_LOCAL_NED type_mask: only bit 11 (0x800, YAW_RATE_IGNORE) is set, so
-/// position (bits 0–2), velocity (3–5), acceleration (6–8) and yaw (10) are all used; bit 9
-/// (FORCE_SET) is clear, so the acceleration is an acceleration, not a force.
+/// SET_POSITION_TARGET_LOCAL_NED type_mask with `link.yaw_rate_feedforward`: no bit set, so
+/// position (bits 0–2), velocity (3–5), acceleration (6–8), yaw (10) and yaw rate (11) are
+/// all used; bit 9 (FORCE_SET) is clear, so the acceleration is an acceleration, not a force.
+/// PX4 feeds the yaw rate forward in its attitude controller.
+pub const TYPE_MASK_POS_VEL_ACC_YAW_RATE: u16 = 0;
+/// The same without the yaw rate: only bit 11 (0x800, YAW_RATE_IGNORE) set.
 pub const TYPE_MASK_POS_VEL_ACC_YAW: u16 = 2048;
 /// PX4's main mode number of OFFBOARD, in bits 16–23 of HEARTBEAT.custom_mode.
 pub const PX4_MAIN_MODE_OFFBOARD: u8 = 6;
@@ -106,12 +109,14 @@ pub fn companion_heartbeat() -> MavMessage {
 }
 
 /// SET_POSITION_TARGET_LOCAL_NED for a setpoint (configuration frame, NED): position,
-/// velocity, acceleration and the autopilot's yaw ψ + factor·α.
+/// velocity, acceleration, the autopilot's yaw ψ + factor·α and, with `yaw_rate`, its rate
+/// dψ/dt + factor·dα/dt (`link.yaw_rate_feedforward`; without, the rate is marked ignored).
 pub fn position_target(
     sp: &Setpoint,
     yaw_offset_factor: f64,
     time_boot_ms: u32,
     target: Target,
+    yaw_rate: bool,
 ) -> MavMessage {
     let f = |v: f64| v as f32;
     MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
@@ -130,8 +135,16 @@ pub fn position_target(
             sp.joint_rad,
             yaw_offset_factor,
         )),
-        yaw_rate: 0.0,
-        type_mask: PositionTargetTypemask::from_bits_retain(TYPE_MASK_POS_VEL_ACC_YAW),
+        yaw_rate: if yaw_rate {
+            f(sp.yaw_rate_radps + yaw_offset_factor * sp.joint_rate_radps)
+        } else {
+            0.0
+        },
+        type_mask: PositionTargetTypemask::from_bits_retain(if yaw_rate {
+            TYPE_MASK_POS_VEL_ACC_YAW_RATE
+        } else {
+            TYPE_MASK_POS_VEL_ACC_YAW
+        }),
         target_system: target.system_id,
         target_component: target.component_id,
         coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
@@ -276,6 +289,34 @@ mod tests {
         assert!((joint_from_actuator(0.0).unwrap() - FRAC_PI_4).abs() < 1e-12);
         assert_eq!(joint_from_actuator(f32::NAN), None);
         assert_eq!(joint_from_actuator(1.5), None);
+    }
+
+    #[test]
+    fn the_setpoint_carries_the_autopilots_yaw_and_its_rate() {
+        let sp = Setpoint {
+            yaw_rad: 0.3,
+            joint_rad: 0.8,
+            yaw_rate_radps: 1.0,
+            joint_rate_radps: 0.4,
+            ..Setpoint::default()
+        };
+        let t = Target {
+            system_id: 1,
+            component_id: 1,
+        };
+        let msg = |rate| match position_target(&sp, 0.5, 7, t, rate) {
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) => m,
+            _ => panic!(),
+        };
+        // ψ + 0.5 α and dψ/dt + 0.5 dα/dt, and a mask that uses both.
+        let m = msg(true);
+        assert!((f64::from(m.yaw) - 0.7).abs() < 1e-6, "{}", m.yaw);
+        assert!((f64::from(m.yaw_rate) - 1.2).abs() < 1e-6, "{}", m.yaw_rate);
+        assert_eq!(m.type_mask.bits(), 0);
+        // Without: the same yaw, the rate marked ignored.
+        let m = msg(false);
+        assert!((f64::from(m.yaw) - 0.7).abs() < 1e-6, "{}", m.yaw);
+        assert_eq!((m.yaw_rate, m.type_mask.bits()), (0.0, 2048));
     }
 
     #[test]

@@ -18,6 +18,12 @@ pub struct Setpoint {
     pub yaw_rad: f64,
     /// Joint angle α, rad.
     pub joint_rad: f64,
+    /// Yaw-rate feed-forward dψ/dt, rad/s: the plan's yaw slope over the current stage, as
+    /// the acceleration is its velocity slope (0 at rest).
+    pub yaw_rate_radps: f64,
+    /// The joint's rate dα/dt over the current stage, rad/s: with it the autopilot's yaw
+    /// rate is dψ/dt + factor·dα/dt.
+    pub joint_rate_radps: f64,
 }
 
 impl Setpoint {
@@ -29,6 +35,8 @@ impl Setpoint {
             a_ned_mps2: [0.0; 3],
             yaw_rad: x[ix::YAW],
             joint_rad: x[ix::ALPHA],
+            yaw_rate_radps: 0.0,
+            joint_rate_radps: 0.0,
         }
     }
 }
@@ -66,6 +74,8 @@ pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
         a_ned_mps2: std::array::from_fn(|i| (b[ix::VN + i] - a[ix::VN + i]) / dt + ff[i]),
         yaw_rad: lerp(ix::YAW),
         joint_rad: lerp(ix::ALPHA),
+        yaw_rate_radps: (b[ix::YAW] - a[ix::YAW]) / dt,
+        joint_rate_radps: (b[ix::ALPHA] - a[ix::ALPHA]) / dt,
     }
 }
 
@@ -76,6 +86,8 @@ fn from_state(x: &crate::model::State, a: [f64; 3]) -> Setpoint {
         a_ned_mps2: a,
         yaw_rad: x[ix::YAW],
         joint_rad: x[ix::ALPHA],
+        yaw_rate_radps: 0.0,
+        joint_rate_radps: 0.0,
     }
 }
 
@@ -104,6 +116,17 @@ mod tests {
         assert!((s.p_ned_m[0] - 0.05).abs() < 1e-12 && (s.v_ned_mps[0] - 1.0).abs() < 1e-12);
         assert!((s.a_ned_mps2[0] - 20.0).abs() < 1e-9);
         assert!((s.yaw_rad - 0.1).abs() < 1e-12 && (s.joint_rad - 0.5).abs() < 1e-12);
+        // The yaw and joint slopes over the stage: 0.2 rad and 1 rad in 0.1 s.
+        assert!(
+            (s.yaw_rate_radps - 2.0).abs() < 1e-9,
+            "{}",
+            s.yaw_rate_radps
+        );
+        assert!(
+            (s.joint_rate_radps - 10.0).abs() < 1e-9,
+            "{}",
+            s.joint_rate_radps
+        );
     }
 
     #[test]
@@ -112,6 +135,7 @@ mod tests {
         assert_eq!(s.p_ned_m, [0.1, 0.0, -1.0]);
         assert_eq!(s.v_ned_mps, [0.0; 3]);
         assert_eq!(s.joint_rad, 1.0);
+        assert_eq!((s.yaw_rate_radps, s.joint_rate_radps), (0.0, 0.0));
     }
 
     #[test]

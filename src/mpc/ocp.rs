@@ -42,6 +42,14 @@ impl Bounds {
         }
     }
 
+    /// Adds |r| ≤ `max_radps` on the body yaw rate (0: none).
+    pub fn with_yaw_rate(mut self, max_radps: f64) -> Self {
+        if max_radps > 0.0 {
+            self.state.push((ix::R, (-max_radps, max_radps)));
+        }
+        self
+    }
+
     /// Moves a trajectory inside the bounds (the line search keeps it there).
     pub fn clamp(&self, x: &mut [State], u: &mut [Input]) {
         for uk in u.iter_mut() {
@@ -135,7 +143,7 @@ impl Ocp {
             n: mpc.horizon_steps,
             dt_s: mpc.dt_s,
             disc: Discretizer::new(prm.clone(), mpc.dt_s, mpc.rk4_substeps),
-            bounds: Bounds::new(prm, tilt_max_rad),
+            bounds: Bounds::new(prm, tilt_max_rad).with_yaw_rate(mpc.yaw_rate_max_radps),
             weights: TrackingWeights::from(cost),
             obstacle: ObstacleCost::new(ObstacleParams::from(cost)),
             clearance,

@@ -88,6 +88,7 @@ impl SetpointRecord {
             acceleration_ned_mps2: s.a_ned_mps2,
             yaw_rad: s.yaw_rad,
             joint_rad: s.joint_rad,
+            yaw_rate_radps: s.yaw_rate_radps,
         }
     }
 }

@@ -69,6 +69,10 @@ pub struct SetpointRecord {
     pub yaw_rad: f64,
     /// Joint angle α commanded, rad.
     pub joint_rad: f64,
+    /// Yaw-rate feed-forward dψ/dt, rad/s. Absent in records written before it existed
+    /// (read as zero).
+    #[serde(default)]
+    pub yaw_rate_radps: f64,
 }
 
 /// JSON Schemas (`jsonschema` encoding) of the records, for viewers.

@@ -176,9 +176,14 @@ impl SimAutopilot {
 
     fn on_setpoint(&mut self, m: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
         self.setpoints_received += 1;
-        let v = [m.x, m.y, m.z, m.vx, m.vy, m.vz, m.afx, m.afy, m.afz, m.yaw];
+        let v = [
+            m.x, m.y, m.z, m.vx, m.vy, m.vz, m.afx, m.afy, m.afz, m.yaw, m.yaw_rate,
+        ];
         let ok = m.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED
-            && m.type_mask.bits() == codec::TYPE_MASK_POS_VEL_ACC_YAW
+            && matches!(
+                m.type_mask.bits(),
+                codec::TYPE_MASK_POS_VEL_ACC_YAW_RATE | codec::TYPE_MASK_POS_VEL_ACC_YAW
+            )
             && (m.target_system == SYSTEM_ID || m.target_system == 0)
             && v.iter().all(|x| x.is_finite());
         if !ok {
@@ -186,12 +191,21 @@ impl SimAutopilot {
             return;
         }
         let v = v.map(f64::from);
+        let rate_given = m.type_mask.bits() == codec::TYPE_MASK_POS_VEL_ACC_YAW_RATE;
         let sp = Setpoint {
             p_ned_m: [v[0], v[1], v[2]],
             v_ned_mps: [v[3], v[4], v[5]],
             a_ned_mps2: [v[6], v[7], v[8]],
             yaw_rad: v[9] - self.yaw_offset_factor * self.alpha_cmd_rad,
             joint_rad: self.alpha_cmd_rad,
+            // The autopilot's yaw rate less the joint's share, at the joint's measured rate;
+            // none when marked ignored.
+            yaw_rate_radps: if rate_given {
+                v[10] - self.yaw_offset_factor * self.plant.x[ix::ALPHA_DOT]
+            } else {
+                0.0
+            },
+            joint_rate_radps: self.plant.x[ix::ALPHA_DOT],
         };
         let gap = self
             .setpoint

@@ -256,6 +256,10 @@ pub fn run(
             sp = setpoint::sample(p, t + lead);
         }
         if t + 1e-12 >= next_fol {
+            // The follower gets what the link would send: no yaw rate unless it is sent.
+            if !cfg.link.yaw_rate_feedforward {
+                sp.yaw_rate_radps = 0.0;
+            }
             u_cmd = follower.update(&x, &sp, fol_dt);
             next_fol += fol_dt;
         }

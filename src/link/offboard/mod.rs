@@ -51,6 +51,7 @@ struct Timing {
     lead_s: f64,
     brake_decel_mps2: f64,
     yaw_offset_factor: f64,
+    yaw_rate_feedforward: bool,
     takeoff_altitude_m: f64,
 }
 
@@ -124,6 +125,7 @@ impl Offboard {
                 lead_s: l.setpoint_lead_s,
                 brake_decel_mps2: cfg.safety.brake_decel_mps2,
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
+                yaw_rate_feedforward: l.yaw_rate_feedforward,
                 takeoff_altitude_m: l.takeoff_altitude_m,
             },
             autonomy: Autonomy {
@@ -367,7 +369,8 @@ impl Offboard {
         if self.setpoints.due(t_s, self.timing.setpoint_period_s) {
             let ms = (t_s * 1000.0).max(0.0) as u64 as u32;
             let f = self.timing.yaw_offset_factor;
-            out.push(codec::position_target(&sp, f, ms, target));
+            let rate = self.timing.yaw_rate_feedforward;
+            out.push(codec::position_target(&sp, f, ms, target, rate));
             self.last_sent = Some(sp);
         }
         // The joint is the daemon's to command only in a session; outside it stays where PX4
