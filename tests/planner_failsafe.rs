@@ -660,6 +660,20 @@ fn the_plan_is_timed_from_the_cycle_and_its_timings_from_the_clock() {
         "{:?} vs {total}",
         out.timings
     );
+    // AND each SQP iteration's QP and line search took one tick each, and the linearizations
+    // one each, plus the last one that found the iterate converged
+    let it = out.iterations;
+    assert!(it >= 1, "test set-up: {it} iterations");
+    let t = &out.timings;
+    assert!(
+        (t.qp_ms - ms(it)).abs() < 1e-9,
+        "{t:?} after {it} iterations"
+    );
+    assert!((t.line_search_ms - ms(it)).abs() < 1e-9, "{t:?}");
+    let lin_ok = [it, it + 1]
+        .iter()
+        .any(|&k| (t.linearize_ms - ms(k)).abs() < 1e-9);
+    assert!(lin_ok, "{t:?} after {it} iterations");
 }
 
 #[test]
