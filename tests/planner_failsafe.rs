@@ -440,6 +440,14 @@ fn the_time_budget_stops_the_sqp_after_the_iterations_the_clock_allows() {
         );
         assert!(out.plan.x.iter().flatten().all(|v| v.is_finite()));
     }
+    // A budget already spent when the first QP is due (its t1 is 15 ms, the budget 10 ms)
+    // still gets that one QP: a cycle never ends on an unsolved start. (Its one-QP iterate is
+    // too rough to fly, so the braking plan is flown, naming the budget.)
+    cfg.mpc.time_budget_ms = 10.0;
+    let out = solve_on(&cfg, x0, &wps, &FakeClock::new(0.005));
+    assert_eq!(out.iterations, 1, "{:?}", out.status);
+    let reason = fallback_reason(&out.status);
+    assert!(reason.contains("TimeBudget"), "{reason}");
 }
 
 #[test]
