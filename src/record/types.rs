@@ -69,8 +69,9 @@ pub struct SetpointRecord {
     pub yaw_rad: f64,
     /// Joint angle α commanded, rad.
     pub joint_rad: f64,
-    /// Yaw-rate feed-forward dψ/dt, rad/s. Absent in records written before it existed
-    /// (read as zero).
+    /// The plan's yaw rate dψ/dt, rad/s (sent to the autopilot only with
+    /// `link.yaw_rate_feedforward`). Absent in records written before it existed (read as
+    /// zero).
     #[serde(default)]
     pub yaw_rate_radps: f64,
 }

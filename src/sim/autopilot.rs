@@ -176,8 +176,11 @@ impl SimAutopilot {
 
     fn on_setpoint(&mut self, m: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
         self.setpoints_received += 1;
+        // The yaw rate counts (and must be finite) only when the mask says it is used.
+        let rate_given = m.type_mask.bits() == codec::TYPE_MASK_POS_VEL_ACC_YAW_RATE;
+        let rate = if rate_given { m.yaw_rate } else { 0.0 };
         let v = [
-            m.x, m.y, m.z, m.vx, m.vy, m.vz, m.afx, m.afy, m.afz, m.yaw, m.yaw_rate,
+            m.x, m.y, m.z, m.vx, m.vy, m.vz, m.afx, m.afy, m.afz, m.yaw, rate,
         ];
         let ok = m.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED
             && matches!(
@@ -191,7 +194,6 @@ impl SimAutopilot {
             return;
         }
         let v = v.map(f64::from);
-        let rate_given = m.type_mask.bits() == codec::TYPE_MASK_POS_VEL_ACC_YAW_RATE;
         let sp = Setpoint {
             p_ned_m: [v[0], v[1], v[2]],
             v_ned_mps: [v[3], v[4], v[5]],

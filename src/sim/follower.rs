@@ -109,11 +109,10 @@ impl Follower {
         let (kpy, kdy) = (0.25 * kp, 0.9 * wn);
         // Like PX4, the yaw-rate setpoint (0 when the companion sends none) is added to the
         // rate the yaw loop asks for.
-        let yaw_rate_sp = sp.yaw_rate_radps;
         let acc = [
             kp * (roll_d - x[ix::ROLL]) - kd * x[ix::P],
             kp * (pitch_d - x[ix::PITCH]) - kd * x[ix::Q],
-            kpy * wrap_pi(sp.yaw_rad - x[ix::YAW]) + kdy * (yaw_rate_sp - x[ix::R]),
+            kpy * wrap_pi(sp.yaw_rad - x[ix::YAW]) + kdy * (sp.yaw_rate_radps - x[ix::R]),
         ];
         let u = self.allocate(x, thrust, acc);
         // A rotor at its bound did not give the thrust asked for: the estimator skips that

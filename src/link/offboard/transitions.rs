@@ -267,6 +267,7 @@ impl Offboard {
             .chain(&sp.v_ned_mps)
             .chain(&sp.a_ned_mps2)
             .chain([&sp.yaw_rad, &sp.joint_rad])
+            .chain([&sp.yaw_rate_radps, &sp.joint_rate_radps])
             .all(|v| v.is_finite());
         finite.then_some(sp)
     }
