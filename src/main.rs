@@ -224,6 +224,26 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Write a seeded random forest scenario (TOML) for testing the planner on worlds it has
+    /// not seen: cylindrical pillars between a start and a goal 7 m apart, every gap at least
+    /// --min-gap, the start and the goal 0.6 m clear. Exit 0, or 2 on bad input.
+    Forest {
+        /// Seed of the draw (the same seed draws the same forest).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Number of pillars.
+        #[arg(long, default_value_t = 14)]
+        pillars: usize,
+        /// The smallest gap between two pillars' surfaces, m.
+        #[arg(long, default_value_t = 0.30)]
+        min_gap: f64,
+        /// Pillar radius range `LOW,HIGH`, m.
+        #[arg(long, default_value = "0.08,0.2")]
+        radius: String,
+        /// Write the scenario to this file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Turn a scan file (CSV `angle_rad,range_m[,quality]`) into world-frame obstacle
     /// segments, printed as JSON.
     Segments {
@@ -469,6 +489,35 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 csv: csv.as_deref(),
             };
             eprintln!("{}", cli::costmap::run(&args, &cfg)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Forest {
+            seed,
+            pillars,
+            min_gap,
+            radius,
+            out,
+        } => {
+            let r: Vec<f64> = radius
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| anyhow::anyhow!("--radius {radius}: {e} (want LOW,HIGH in m)"))?;
+            let [lo, hi] = r[..] else {
+                anyhow::bail!("--radius {radius}: want two numbers LOW,HIGH in m");
+            };
+            let spec = morphoplan::sim::forest::ForestSpec {
+                seed,
+                pillars,
+                min_gap_m: min_gap,
+                radius_m: [lo, hi],
+            };
+            let text = morphoplan::sim::forest::scenario_toml(&spec)?;
+            match out {
+                Some(path) => std::fs::write(&path, text)
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?,
+                None => emit(text.trim_end())?,
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Segments { scan, pose, config } => {

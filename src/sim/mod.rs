@@ -5,6 +5,7 @@
 
 pub mod autopilot;
 pub mod follower;
+pub mod forest;
 pub mod geometry;
 pub mod lidar;
 pub mod metrics;
