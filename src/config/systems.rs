@@ -133,12 +133,6 @@ section! {
         /// deviation from the line): lead 0 → 2.9 m, 0.1 → 1.06, 0.2 → 0.32, 0.3 → 0.09, 0.4 →
         /// 0.03 m; 0.3 and 0.4 pass all six scenarios.
         setpoint_lead_s: f64 = 0.35, (0 <= x <= 1);
-        /// Where the plan turns round within the lead (per axis, its acceleration at t + lead
-        /// opposes its mean acceleration over the lead), the setpoint carries the mean
-        /// acceleration: the later one would push the vehicle towards where the plan comes
-        /// back from before it has gone there. Measured on six random forests × seeds 1–6,
-        /// clean and with gusts: 5 contacts (deepest 0.14 m) → 3 (0.010 m).
-        reversal_guard: bool = true, (any);
         /// Send the plan's yaw rate with each setpoint (`type_mask` 0), which PX4's attitude
         /// controller feeds forward; off, it is ignored (`type_mask` 2048). Measured in the
         /// simulator: 0.5 m/s² gusts on random forests 6 → 2 contacts in 36, but 3 cm range

@@ -17,7 +17,7 @@ pub struct LinkStage {
     offboard: Offboard,
     framer: Framer,
     peer: PeerLock,
-    lead: setpoint::Lead,
+    lead_s: f64,
     /// Datagrams that held no MAVLink message.
     pub garbage_datagrams: u64,
     /// SET_POSITION_TARGET_LOCAL_NED messages sent.
@@ -32,7 +32,7 @@ impl LinkStage {
             offboard: Offboard::new(cfg),
             framer: Framer::new(system_id, codec::COMPANION_COMPONENT_ID),
             peer,
-            lead: setpoint::Lead::from_config(&cfg.link),
+            lead_s: cfg.link.setpoint_lead_s,
             garbage_datagrams: 0,
             setpoints_sent: 0,
         }
@@ -110,7 +110,7 @@ impl LinkStage {
             _ => false,
         };
         c.setpoint = match (&c.output, taken) {
-            (Ok(o), true) => self.lead.sample(&o.plan, c.t_s),
+            (Ok(o), true) => setpoint::sample(&o.plan, c.t_s + self.lead_s),
             _ => self.offboard.last_sent().unwrap_or(c.setpoint),
         };
         taken

@@ -48,7 +48,12 @@ pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
     if n == 0 || plan.t_s.len() != n {
         return Setpoint::default();
     }
-    let ff = feedforward(plan);
+    // Finite by construction in the planner; a plan read from elsewhere is checked here.
+    let ff = if plan.feedforward_ned_mps2.iter().all(|v| v.is_finite()) {
+        plan.feedforward_ned_mps2
+    } else {
+        [0.0; 3]
+    };
     if n == 1 || t_s >= plan.t_s[n - 1] {
         let x = plan.x[n - 1];
         let mut s = from_state(&x, ff);
@@ -71,64 +76,6 @@ pub fn sample(plan: &Plan, t_s: f64) -> Setpoint {
         joint_rad: lerp(ix::ALPHA),
         yaw_rate_radps: (b[ix::YAW] - a[ix::YAW]) / dt,
         joint_rate_radps: (b[ix::ALPHA] - a[ix::ALPHA]) / dt,
-    }
-}
-
-/// How a plan becomes the setpoint streamed at time t (`link.setpoint_lead_s`,
-/// `link.reversal_guard`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lead {
-    /// The setpoint at t is the plan at t + this, s.
-    pub lead_s: f64,
-    /// An axis whose acceleration at t + lead opposes the plan's mean acceleration over
-    /// [t, t + lead] carries the mean instead.
-    pub reversal_guard: bool,
-}
-
-impl Lead {
-    /// From `[link]`.
-    pub fn from_config(link: &crate::config::LinkConfig) -> Self {
-        Self {
-            lead_s: link.setpoint_lead_s,
-            reversal_guard: link.reversal_guard,
-        }
-    }
-
-    /// The setpoint streamed at `t_s`: the plan at t + lead ([`sample`]).
-    ///
-    /// With the reversal guard, an axis on which the plan turns round within the lead (its
-    /// acceleration at t + lead and its mean acceleration over [t, t + lead],
-    /// (v(t + lead) − v(t)) / lead, have opposite signs) carries the mean. The plan at t + lead
-    /// alone would feed forward the acceleration that brings the vehicle back from where the
-    /// plan first goes, before it has gone there: measured on random forests, a plan backing
-    /// away from a pillar sent +3.5 m/s² towards the pillar with the position 0.24 m behind
-    /// the vehicle, the follower's net command pointed into the pillar, and the vehicle crept
-    /// 0.11–0.14 m into it. The disturbance feed-forward is added either way.
-    pub fn sample(&self, plan: &Plan, t_s: f64) -> Setpoint {
-        let mut s = sample(plan, t_s + self.lead_s);
-        if !self.reversal_guard || self.lead_s <= 0.0 {
-            return s;
-        }
-        let now = sample(plan, t_s);
-        let ff = feedforward(plan);
-        for i in 0..3 {
-            let at_lead = s.a_ned_mps2[i] - ff[i];
-            let mean = (s.v_ned_mps[i] - now.v_ned_mps[i]) / self.lead_s;
-            if at_lead * mean < 0.0 {
-                s.a_ned_mps2[i] = mean + ff[i];
-            }
-        }
-        s
-    }
-}
-
-/// The plan's disturbance feed-forward, or zero where it is not finite (a plan read from
-/// elsewhere; the planner's own is finite by construction).
-fn feedforward(plan: &Plan) -> [f64; 3] {
-    if plan.feedforward_ned_mps2.iter().all(|v| v.is_finite()) {
-        plan.feedforward_ned_mps2
-    } else {
-        [0.0; 3]
     }
 }
 
@@ -189,78 +136,6 @@ mod tests {
         assert_eq!(s.v_ned_mps, [0.0; 3]);
         assert_eq!(s.joint_rad, 1.0);
         assert_eq!((s.yaw_rate_radps, s.joint_rate_radps), (0.0, 0.0));
-    }
-
-    /// A plan that backs away north→south and comes back: node velocities north +0.1, −0.5,
-    /// −0.7, −0.3, +0.3 m/s at 0.1 s spacing (east: a steady acceleration, no reversal), with a
-    /// disturbance feed-forward.
-    fn reversal() -> Plan {
-        let vn = [0.1, -0.5, -0.7, -0.3, 0.3];
-        let x = vn
-            .iter()
-            .enumerate()
-            .map(|(k, &v)| {
-                let mut s = hover_state([0.0, 0.0, -1.0], 0.0);
-                s[ix::VN] = v;
-                s[ix::VE] = 0.2 * k as f64;
-                s
-            })
-            .collect();
-        Plan {
-            t_s: (0..5).map(|k| 0.1 * k as f64).collect(),
-            x,
-            u: vec![[0.0; 5]; 4],
-            feedforward_ned_mps2: [0.25, -0.5, 0.0],
-        }
-    }
-
-    #[test]
-    fn an_axis_the_plan_turns_round_on_within_the_lead_carries_the_mean_acceleration() {
-        let lead = |reversal_guard| Lead {
-            lead_s: 0.35,
-            reversal_guard,
-        };
-        let p = reversal();
-        // At t + lead (stage 3 → 4) the plan accelerates north at +6 m/s²; over the lead its
-        // velocity goes from +0.1 to 0.0 m/s: a mean of −0.286 m/s².
-        let off = lead(false).sample(&p, 0.0);
-        assert!(
-            (off.a_ned_mps2[0] - (6.0 + 0.25)).abs() < 1e-9,
-            "{:?}",
-            off.a_ned_mps2
-        );
-        let on = lead(true).sample(&p, 0.0);
-        let mean = (0.0 - 0.1) / 0.35;
-        assert!(
-            (on.a_ned_mps2[0] - (mean + 0.25)).abs() < 1e-9,
-            "{:?}",
-            on.a_ned_mps2
-        );
-        // East accelerates the same way throughout: the acceleration at t + lead stays, as do
-        // position, velocity and the disturbance feed-forward on every axis.
-        assert!(
-            (on.a_ned_mps2[1] - (2.0 - 0.5)).abs() < 1e-9,
-            "{:?}",
-            on.a_ned_mps2
-        );
-        assert_eq!((on.p_ned_m, on.v_ned_mps), (off.p_ned_m, off.v_ned_mps));
-        assert_eq!(on.a_ned_mps2[1..], off.a_ned_mps2[1..]);
-        // Without a lead there is no window to compare with.
-        let none = Lead {
-            lead_s: 0.0,
-            reversal_guard: true,
-        };
-        assert_eq!(none.sample(&p, 0.25), sample(&p, 0.25));
-    }
-
-    #[test]
-    fn a_plan_that_keeps_its_direction_is_sampled_at_the_lead() {
-        let p = plan();
-        let g = Lead {
-            lead_s: 0.05,
-            reversal_guard: true,
-        };
-        assert_eq!(g.sample(&p, 5.0), sample(&p, 5.05));
     }
 
     #[test]

@@ -213,7 +213,7 @@ pub fn run(
     let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
     let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
     let wps = &world.reference.waypoints_m;
-    let lead = setpoint::Lead::from_config(&cfg.link);
+    let lead = cfg.link.setpoint_lead_s;
     let steps = (world.duration_s / dt).ceil() as usize;
     let mut st = Stats::new(world, &prm);
     let mut trace = Trace::default();
@@ -246,14 +246,14 @@ pub fn run(
                 plan = Some(o.plan.clone());
             }
             if let Some(p) = &plan {
-                sp = lead.sample(p, t);
+                sp = setpoint::sample(p, t + lead);
             }
             c.setpoint = sp;
             observer(&c);
         } else if let Some(p) = &plan {
             // Between cycles the setpoint moves along the latest plan (on a cycle it was just
             // sampled above).
-            sp = lead.sample(p, t);
+            sp = setpoint::sample(p, t + lead);
         }
         if t + 1e-12 >= next_fol {
             // The follower gets what the link would send: no yaw rate unless it is sent.

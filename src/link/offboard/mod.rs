@@ -27,7 +27,6 @@ pub use phase::{HoldReason, LinkEvent, Phase};
 
 use super::codec::{self, MavHeader, MavMessage, PX4_MAIN_MODE_OFFBOARD};
 use super::frames::Target;
-use super::setpoint::Lead;
 use super::telemetry::{JointModel, Telemetry};
 use super::Setpoint;
 use crate::config::Config;
@@ -49,7 +48,7 @@ struct Timing {
     telemetry_timeout_s: f64,
     heartbeat_timeout_s: f64,
     scan_timeout_s: f64,
-    lead: Lead,
+    lead_s: f64,
     brake_decel_mps2: f64,
     yaw_offset_factor: f64,
     yaw_rate_feedforward: bool,
@@ -123,7 +122,7 @@ impl Offboard {
                 telemetry_timeout_s: l.telemetry_timeout_s,
                 heartbeat_timeout_s: l.heartbeat_timeout_s,
                 scan_timeout_s: cfg.safety.scan_timeout_s,
-                lead: Lead::from_config(l),
+                lead_s: l.setpoint_lead_s,
                 brake_decel_mps2: cfg.safety.brake_decel_mps2,
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
                 yaw_rate_feedforward: l.yaw_rate_feedforward,

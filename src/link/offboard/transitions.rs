@@ -3,7 +3,7 @@
 use super::phase::{in_session, session_phase, Situation};
 use super::{Autonomy, HoldReason, LinkEvent, Offboard, Phase};
 use crate::link::codec::PX4_MAIN_MODE_OFFBOARD;
-use crate::link::Setpoint;
+use crate::link::{setpoint, Setpoint};
 use crate::model::{ix, State};
 use mavlink::dialects::common::{MavCmd, MavSeverity};
 
@@ -260,7 +260,7 @@ impl Offboard {
 
     /// The plan's setpoint at t + lead, when one from this session exists and is finite.
     pub(super) fn plan_setpoint(&self, t_s: f64) -> Option<Setpoint> {
-        let sp = self.timing.lead.sample(self.plan.as_ref()?, t_s);
+        let sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
         let finite = sp
             .p_ned_m
             .iter()
