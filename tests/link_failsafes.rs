@@ -98,6 +98,13 @@ fn a_lost_heartbeat_holds_and_warns() {
 #[test]
 fn stale_telemetry_holds_the_last_setpoint_and_resumes_without_a_jump() {
     let (mut link, mut s) = flying_a_plan();
+    // The plan now carries an acceleration feed-forward (a push to lean into), so the last
+    // setpoint sent has one.
+    let mut pushed = plan_from(s.t, s.position);
+    pushed.feedforward_ned_mps2 = [0.7, -0.4, 0.0];
+    assert!(link.offer_plan(&pushed));
+    s.run(&mut link, 0.2);
+    assert!(s.last_setpoint().afx > 0.5, "{:?}", s.last_setpoint());
     s.telemetry = false;
     s.run_until(&mut link, 1.0, |l| l.phase() != Phase::Active)
         .expect("never held");
@@ -112,8 +119,12 @@ fn stale_telemetry_holds_the_last_setpoint_and_resumes_without_a_jump() {
         .1;
     s.run(&mut link, 0.5);
     let held = s.last_setpoint();
-    // Without a fresh state: the last setpoint sent, at rest.
-    assert_eq!((held.x, held.vx, held.afx), (before.x, 0.0, 0.0));
+    // Without a fresh state: the last setpoint sent, at rest, no longer accelerating.
+    assert!(before.afx > 0.5, "{before:?}");
+    assert_eq!(
+        (held.x, held.vx, held.afx, held.afy),
+        (before.x, 0.0, 0.0, 0.0)
+    );
     // Telemetry returns: the first setpoints equal the hold, not the old plan's.
     s.telemetry = true;
     let t_back = s.t;

@@ -176,3 +176,54 @@ pub(super) fn session_phase(s: &Situation, fault: bool) -> Phase {
 pub(super) fn in_session(p: Phase) -> bool {
     matches!(p, Phase::Active | Phase::TakingOff | Phase::Hold(_))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faults_are_the_stale_inputs_holds_refusals_and_give_ups_and_nothing_else() {
+        let ack = |result| LinkEvent::CommandAck {
+            command: MavCmd::MAV_CMD_DO_SET_MODE,
+            result,
+        };
+        let faults = [
+            LinkEvent::TelemetryLost,
+            LinkEvent::CommandGaveUp {
+                command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                attempts: 5,
+            },
+            LinkEvent::Holding(HoldReason::StaleScan),
+            LinkEvent::AutopilotLost,
+            ack(MavResult::MAV_RESULT_DENIED),
+            ack(MavResult::MAV_RESULT_TEMPORARILY_REJECTED),
+        ];
+        for e in &faults {
+            assert!(e.is_fault(), "{e:?}");
+        }
+        let news = [
+            LinkEvent::AutopilotFound {
+                system_id: 1,
+                component_id: 1,
+            },
+            LinkEvent::Following,
+            LinkEvent::OffboardRequested { attempt: 1 },
+            LinkEvent::ArmRequested { attempt: 1 },
+            ack(MavResult::MAV_RESULT_ACCEPTED),
+            LinkEvent::OffboardConfirmed,
+            LinkEvent::Engaged,
+            LinkEvent::TakingOff,
+            LinkEvent::Airborne,
+            LinkEvent::Resumed,
+            LinkEvent::TakenOver {
+                main_mode: 3,
+                armed: true,
+            },
+            LinkEvent::AutopilotBack,
+            LinkEvent::StatusText("ok".into()),
+        ];
+        for e in &news {
+            assert!(!e.is_fault(), "{e:?}");
+        }
+    }
+}

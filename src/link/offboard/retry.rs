@@ -89,6 +89,40 @@ impl Retry {
 mod tests {
     use super::*;
 
+    /// The times in `ts` at which `f` said yes.
+    fn yes_at(ts: &[f64], mut f: impl FnMut(f64) -> bool) -> Vec<f64> {
+        ts.iter().copied().filter(|&t| f(t)).collect()
+    }
+
+    #[test]
+    fn after_a_gap_a_periodic_send_resumes_its_period_without_a_burst() {
+        // GIVEN a 0.5 s period polled every 0.1 s, then nothing for 4 s
+        let mut e = Every::default();
+        let mut ts: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
+        ts.extend((0..=10).map(|k| 5.0 + k as f64 * 0.1));
+        // THEN it sends on the period, once when polling resumes, and a period after that
+        let got = yes_at(&ts, |t| e.due(t, 0.5));
+        let want = [0.0, 0.5, 1.0, 5.0, 5.5, 6.0];
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        assert!(
+            got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-9),
+            "{got:?}"
+        );
+    }
+
+    #[test]
+    fn an_accepted_command_waits_for_the_heartbeat_before_it_is_sent_again() {
+        // GIVEN an ARM sent at 0, retried every 0.5 s, and accepted at 0.1
+        let mut r = Retry::new(5);
+        r.start(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 0.0);
+        assert_eq!(r.turn(0.0, 0.5), Turn::Send(1));
+        r.accepted(0.1, 0.5);
+        // THEN nothing is sent until the HEARTBEAT had CONFIRM_S to show it
+        let ts: Vec<f64> = (1..=20).map(|k| k as f64 * 0.1).collect();
+        let sent = yes_at(&ts, |t| r.turn(t, 0.5) != Turn::Wait);
+        assert!((sent[0] - (0.1 + CONFIRM_S)).abs() < 1e-9, "{sent:?}");
+    }
+
     #[test]
     fn a_command_is_sent_max_times_then_given_up() {
         // GIVEN 3 tries every 0.5 s from t 0 THEN sends at 0, 0.5, 1.0 and gives up at 1.5.
