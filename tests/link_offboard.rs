@@ -9,7 +9,7 @@ mod script;
 
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavType};
 use morphoplan::link::codec::{self, Framer, MavHeader};
-use morphoplan::link::{LinkEvent, Offboard, Phase};
+use morphoplan::link::{HoldReason, LinkEvent, Offboard, Phase};
 use script::*;
 
 fn is_setpoint(m: &MavMessage) -> bool {
@@ -98,6 +98,31 @@ fn opted_in_on_the_ground_it_asks_for_offboard_after_the_warmup_then_arms() {
     s.armed = true;
     take_off(&mut link, &mut s);
     assert!(link.drain_events().contains(&LinkEvent::Airborne));
+}
+
+#[test]
+fn a_failing_planner_does_not_stop_the_take_off_climb() {
+    // GIVEN opted in, engaged on the ground and climbing to the take-off altitude
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 3.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.armed = true;
+    s.run_until(&mut link, 2.0, |l| l.phase() == Phase::TakingOff)
+        .expect("never TakingOff");
+    let climb = s.last_setpoint();
+    // WHEN the planner fails (it has no plan to give before the vehicle is up)
+    link.note_planner(false);
+    s.run(&mut link, 0.5);
+    // THEN the link keeps climbing to its own take-off point: no planner hold
+    assert_eq!(link.phase(), Phase::TakingOff);
+    let sp = s.last_setpoint();
+    assert_eq!((sp.x, sp.y, sp.z), (climb.x, climb.y, climb.z), "{sp:?}");
+    // ... and once up, the planner's failure holds as in flight
+    s.position[2] -= 1.0;
+    s.landed = false;
+    s.run(&mut link, 0.5);
+    assert_eq!(link.phase(), Phase::Hold(HoldReason::PlannerFailed));
 }
 
 #[test]
