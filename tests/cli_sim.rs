@@ -104,6 +104,7 @@ fn met_expectations_exit_0_with_the_json_metrics() {
             "expect_failures",
             "expect_met",
             "first_contact",
+            "guard_active_s",
             "max_deviation_m",
             "max_joint_angle_rad",
             "mean_deviation_m",

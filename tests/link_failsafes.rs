@@ -9,6 +9,9 @@ mod script;
 use morphoplan::config::Config;
 use morphoplan::link::codec;
 use morphoplan::link::{HoldReason, LinkEvent, Offboard, Phase};
+use morphoplan::model::footprint::Footprint;
+use morphoplan::model::{ix, VehicleParams};
+use morphoplan::perception::Segment;
 use script::*;
 
 /// Engaged by the pilot and flying a plan north at 1 m/s from the vehicle.
@@ -190,4 +193,61 @@ fn the_planners_braking_fallback_is_not_flown_the_link_holds_a_fixed_point() {
     link.note_planner(true);
     s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
         .expect("resumed");
+}
+
+/// A wall across the vehicle's path, `inside` metres into the clearance margin of its
+/// footprint as the link estimates it (`inside` < 0: beyond the margin).
+fn wall_ahead(link: &mut Offboard, s: &Script, inside: f64) -> Segment {
+    let cfg = Config::default();
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let x = link.vehicle_state(s.t).expect("fresh telemetry");
+    let f = Footprint::at(&prm, [x[ix::PN], x[ix::PE]], x[ix::YAW], x[ix::ALPHA]);
+    let front = f.rotors_m.iter().map(|r| r[0]).fold(f64::MIN, f64::max);
+    let n = front + prm.prop_radius_m + cfg.safety.clearance_margin_m - inside;
+    Segment {
+        start_m: [n, x[ix::PE] - 3.0],
+        end_m: [n, x[ix::PE] + 3.0],
+        cluster: 0,
+    }
+}
+
+#[test]
+fn inside_the_margin_of_a_wall_the_plan_s_push_towards_it_is_not_sent() {
+    // GIVEN a plan at 1 m/s north and, 2 cm inside the margin, a wall across it
+    let (mut link, mut s) = flying_a_plan();
+    let wall = wall_ahead(&mut link, &s, 0.02);
+    link.offer_segments(&[wall], [s.position[0], s.position[1]]);
+    s.run(&mut link, 0.2);
+    // THEN the setpoints stop pushing north (position offset, velocity, acceleration), and
+    // the rest of the plan (east, down, heading) is kept
+    let p = s.last_setpoint();
+    assert!(f64::from(p.x) <= s.position[0] + 1e-6, "{p:?}");
+    assert!(p.vx.abs() < 1e-6 && p.afx <= 1e-6, "{p:?}");
+    assert!((f64::from(p.y) - s.position[1]).abs() < 1e-5, "{p:?}");
+    assert!((f64::from(p.z) - s.position[2]).abs() < 1e-5, "{p:?}");
+    // AND once the wall is beyond the margin, the plan is flown as planned again
+    let wall = wall_ahead(&mut link, &s, -0.01);
+    link.offer_segments(&[wall], [s.position[0], s.position[1]]);
+    s.run(&mut link, 0.2);
+    let p = s.last_setpoint();
+    assert!(
+        (p.vx - 1.0).abs() < 1e-5 && f64::from(p.x) > s.position[0] + 0.3,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn with_the_guard_off_the_plan_is_sent_as_planned_into_the_margin() {
+    let mut cfg = Config::default();
+    cfg.link.setpoint_guard = false;
+    let mut link = Offboard::new(&cfg);
+    let mut s = Script::flying();
+    engaged(&mut link, &mut s);
+    assert!(link.offer_plan(&plan_from(s.t, s.position)));
+    s.run(&mut link, 0.3);
+    let wall = wall_ahead(&mut link, &s, 0.02);
+    link.offer_segments(&[wall], [s.position[0], s.position[1]]);
+    s.run(&mut link, 0.2);
+    let p = s.last_setpoint();
+    assert!((p.vx - 1.0).abs() < 1e-5, "{p:?}");
 }

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 /// The columns, in order; the last two (solve times) are wall clock and differ between runs
 /// of the same flights, every other column is deterministic.
-pub const HEADER: [&str; 23] = [
+pub const HEADER: [&str; 24] = [
     "flight",
     "scenario",
     "seed",
@@ -30,6 +30,7 @@ pub const HEADER: [&str; 23] = [
     "cycles",
     "sqp_iterations_mean",
     "planner_failures",
+    "guard_active_s",
     "expect_met",
     "solve_p50_ms",
     "solve_p99_ms",
@@ -85,6 +86,7 @@ pub fn row(f: &Flight, settings: &str, m: &Metrics) -> Vec<String> {
         p.cycles.to_string(),
         num(p.sqp_iterations_mean),
         p.failures.to_string(),
+        num(m.guard_active_s),
         m.expect_met.to_string(),
         num(p.solve_ms_p50),
         num(p.solve_ms_p99),

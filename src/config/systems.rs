@@ -139,6 +139,10 @@ section! {
         /// noise on the window and pillars 0 → 3 in 48 (the noisy plans' yaw jitter is fed
         /// forward too), so it is off.
         yaw_rate_feedforward: bool = false, (any);
+        /// A setpoint never asks the vehicle to move deeper into the clearance margin of a seen
+        /// segment it is already inside: the component towards it is removed from the
+        /// position offset, velocity and acceleration sent (`link::guard`).
+        setpoint_guard: bool = true, (any);
         /// SET_POSITION_TARGET_LOCAL_NED stream rate, Hz (fixed, from the latest plan).
         setpoint_rate_hz: f64 = 30.0, (20 <= x <= 50);
         /// Setpoints stream this long before OFFBOARD is requested (PX4 wants > 2 Hz for > 1 s),

@@ -5,8 +5,8 @@
 use crate::config::Config;
 use crate::link::codec::{self, Framer, MavHeader, MavMessage};
 use crate::link::peer::PeerLock;
-use crate::link::{setpoint, Offboard};
-use crate::model::State;
+use crate::link::Offboard;
+use crate::model::{ix, State};
 use crate::mpc::{Clock, PlanStatus};
 use crate::perception::Scan;
 use crate::pipeline::{Cycle, PlanStage};
@@ -17,7 +17,6 @@ pub struct LinkStage {
     offboard: Offboard,
     framer: Framer,
     peer: PeerLock,
-    lead_s: f64,
     /// Datagrams that held no MAVLink message.
     pub garbage_datagrams: u64,
     /// SET_POSITION_TARGET_LOCAL_NED messages sent.
@@ -32,7 +31,6 @@ impl LinkStage {
             offboard: Offboard::new(cfg),
             framer: Framer::new(system_id, codec::COMPANION_COMPONENT_ID),
             peer,
-            lead_s: cfg.link.setpoint_lead_s,
             garbage_datagrams: 0,
             setpoints_sent: 0,
         }
@@ -105,14 +103,18 @@ impl LinkStage {
         let flyable =
             matches!(&c.output, Ok(o) if !matches!(o.status, PlanStatus::Fallback { .. }));
         self.offboard.note_planner(flyable);
+        self.offboard
+            .offer_segments(&c.segments, [c.state[ix::PN], c.state[ix::PE]]);
         let taken = match &c.output {
             Ok(o) if flyable => self.offboard.offer_plan(&o.plan),
             _ => false,
         };
-        c.setpoint = match (&c.output, taken) {
-            (Ok(o), true) => setpoint::sample(&o.plan, c.t_s + self.lead_s),
-            _ => self.offboard.last_sent().unwrap_or(c.setpoint),
+        let flown = if taken {
+            self.offboard.plan_setpoint_at(c.t_s)
+        } else {
+            None
         };
+        c.setpoint = flown.or(self.offboard.last_sent()).unwrap_or(c.setpoint);
         taken
     }
 

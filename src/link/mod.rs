@@ -7,6 +7,7 @@
 pub mod codec;
 pub mod endpoint;
 pub mod frames;
+pub mod guard;
 pub mod offboard;
 pub mod peer;
 pub mod setpoint;
@@ -15,5 +16,6 @@ pub mod telemetry;
 pub mod udp;
 
 pub use endpoint::Endpoint;
+pub use guard::SetpointGuard;
 pub use offboard::{HoldReason, LinkEvent, Offboard, Phase};
 pub use setpoint::Setpoint;

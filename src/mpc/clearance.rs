@@ -49,6 +49,21 @@ pub struct ClearanceParams {
     pub arms: bool,
 }
 
+impl ClearanceParams {
+    /// The `[mpc]` clearance settings with `margin_m` (`safety.clearance_margin_m`).
+    pub fn new(mpc: &crate::config::MpcConfig, margin_m: f64) -> Self {
+        Self {
+            margin_m,
+            per_disc: mpc.clearance_segments_per_disc,
+            look_radius_m: mpc.clearance_look_radius_m,
+            penalty: mpc.clearance_penalty,
+            face_depth_m: mpc.clearance_face_depth_m,
+            body_discs: mpc.clearance_body_discs,
+            arms: mpc.clearance_arms,
+        }
+    }
+}
+
 /// One linearized row: `value + grad · (Δn, Δe, Δψ, Δα) ≥ 0` (value = h − r_prop − margin
 /// for a disc, d − margin for an arm).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

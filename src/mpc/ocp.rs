@@ -126,18 +126,9 @@ pub struct Ocp {
 impl Ocp {
     /// `margin_m`: the clearance every prop disc keeps beyond its radius.
     pub fn new(prm: &VehicleParams, mpc: &MpcConfig, cost: &CostConfig, margin_m: f64) -> Self {
-        let clearance = mpc.clearance_constraints.then(|| {
-            let params = ClearanceParams {
-                margin_m,
-                per_disc: mpc.clearance_segments_per_disc,
-                look_radius_m: mpc.clearance_look_radius_m,
-                penalty: mpc.clearance_penalty,
-                face_depth_m: mpc.clearance_face_depth_m,
-                body_discs: mpc.clearance_body_discs,
-                arms: mpc.clearance_arms,
-            };
-            Clearance::new(params, prm)
-        });
+        let clearance = mpc
+            .clearance_constraints
+            .then(|| Clearance::new(ClearanceParams::new(mpc, margin_m), prm));
         let tilt_max_rad = mpc.tilt_max_deg.to_radians();
         Self {
             n: mpc.horizon_steps,

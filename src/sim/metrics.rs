@@ -150,6 +150,9 @@ pub struct Metrics {
     pub max_deviation_m: f64,
     /// Largest joint angle α flown, rad.
     pub max_joint_angle_rad: f64,
+    /// How long the setpoint guard changed the setpoint (`link.setpoint_guard`): the flown
+    /// footprint was inside the clearance margin and the setpoint pushed further in, s.
+    pub guard_active_s: f64,
     /// Solve times, iterations, failures.
     pub planner: PlannerStats,
     /// Whether the scenario's `[expect]` is met, and why not.

@@ -15,8 +15,10 @@ use super::rng::Rng;
 use super::world::World;
 use crate::config::Config;
 use crate::link::setpoint::{self, Setpoint};
+use crate::link::SetpointGuard;
 use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
+use crate::mpc::clearance::ClearanceParams;
 use crate::mpc::{Clock, PlannerOutput};
 use crate::pipeline::{Cycle, PlanStage};
 
@@ -78,6 +80,10 @@ pub(crate) struct Stats<'w> {
     in_contact: bool,
     max_alpha: f64,
     reached: Option<f64>,
+    /// Plant steps whose setpoint the guard changed.
+    pub(crate) guarded: usize,
+    /// The plant step, s.
+    pub(crate) dt_s: f64,
 }
 
 impl<'w> Stats<'w> {
@@ -88,6 +94,8 @@ impl<'w> Stats<'w> {
             solve_ms: Vec::new(),
             iterations: 0,
             failures: 0,
+            guarded: 0,
+            dt_s: 0.0,
             misses: 0,
             dev_sum: 0.0,
             dev_max: 0.0,
@@ -214,8 +222,15 @@ pub fn run(
     let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
     let wps = &world.reference.waypoints_m;
     let lead = cfg.link.setpoint_lead_s;
+    let mut guard = cfg.link.setpoint_guard.then(|| {
+        SetpointGuard::new(
+            ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
+            &prm,
+        )
+    });
     let steps = (world.duration_s / dt).ceil() as usize;
     let mut st = Stats::new(world, &prm);
+    st.dt_s = dt;
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -245,8 +260,14 @@ pub fn run(
             if let Ok(o) = &c.output {
                 plan = Some(o.plan.clone());
             }
+            if let Some(g) = guard.as_mut() {
+                g.set_segments(&c.segments, [x[ix::PN], x[ix::PE]]);
+            }
             if let Some(p) = &plan {
                 sp = setpoint::sample(p, t + lead);
+                if let Some(g) = guard.as_mut() {
+                    st.guarded += g.apply(&x, &mut sp) as usize;
+                }
             }
             c.setpoint = sp;
             observer(&c);
@@ -254,6 +275,9 @@ pub fn run(
             // Between cycles the setpoint moves along the latest plan (on a cycle it was just
             // sampled above).
             sp = setpoint::sample(p, t + lead);
+            if let Some(g) = guard.as_mut() {
+                st.guarded += g.apply(&x, &mut sp) as usize;
+            }
         }
         if t + 1e-12 >= next_fol {
             // The follower gets what the link would send: no yaw rate unless it is sent.
@@ -303,6 +327,7 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
         },
         max_deviation_m: st.dev_max,
         max_joint_angle_rad: max_alpha,
+        guard_active_s: st.guarded as f64 * st.dt_s,
         planner: PlannerStats {
             cycles,
             solve_ms_p50: metrics::percentile(&st.solve_ms, 50.0),

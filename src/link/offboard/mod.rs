@@ -29,9 +29,12 @@ use super::codec::{self, MavHeader, MavMessage, PX4_MAIN_MODE_OFFBOARD};
 use super::frames::Target;
 use super::telemetry::{JointModel, Telemetry};
 use super::Setpoint;
+use super::SetpointGuard;
 use crate::config::Config;
-use crate::model::State;
+use crate::model::{State, VehicleParams};
+use crate::mpc::clearance::ClearanceParams;
 use crate::mpc::Plan;
+use crate::perception::Segment;
 use mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavLandedState, MavModeFlag, MavResult, MavSeverity, MavType,
 };
@@ -84,6 +87,8 @@ pub struct Offboard {
     landed: Option<bool>,
     telemetry: Telemetry,
     plan: Option<Plan>,
+    /// Shapes the plan's setpoints against the latest seen segments (`link.setpoint_guard`).
+    guard: Option<SetpointGuard>,
     /// Plans from states measured before this time are not flown.
     session_s: f64,
     hold: Setpoint,
@@ -143,6 +148,12 @@ impl Offboard {
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
             }),
             plan: None,
+            guard: l.setpoint_guard.then(|| {
+                SetpointGuard::new(
+                    ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
+                    &VehicleParams::from(&cfg.vehicle),
+                )
+            }),
             session_s: f64::INFINITY,
             hold: Setpoint::default(),
             last_sent: None,
@@ -245,6 +256,21 @@ impl Offboard {
                 false
             }
         }
+    }
+
+    /// The obstacle segments (world frame) of the latest scan, seen from `vehicle_ne_m`: the
+    /// setpoint guard keeps the plan's setpoints from pushing the vehicle deeper into their
+    /// clearance margin.
+    pub fn offer_segments(&mut self, segments: &[Segment], vehicle_ne_m: [f64; 2]) {
+        if let Some(g) = self.guard.as_mut() {
+            g.set_segments(segments, vehicle_ne_m);
+        }
+    }
+
+    /// The setpoint the plan being flown gives at `t_s` (at t + lead, through the guard);
+    /// None without one.
+    pub fn plan_setpoint_at(&mut self, t_s: f64) -> Option<Setpoint> {
+        self.plan_setpoint(t_s)
     }
 
     /// Whether the planner's last output is flyable: false for its fallback (braking) plan or

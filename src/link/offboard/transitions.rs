@@ -258,9 +258,15 @@ impl Offboard {
         }
     }
 
-    /// The plan's setpoint at t + lead, when one from this session exists and is finite.
-    pub(super) fn plan_setpoint(&self, t_s: f64) -> Option<Setpoint> {
-        let sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
+    /// The plan's setpoint at t + lead, through the setpoint guard, when one from this session
+    /// exists and is finite.
+    pub(super) fn plan_setpoint(&mut self, t_s: f64) -> Option<Setpoint> {
+        let mut sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
+        if let Some(g) = self.guard.as_mut() {
+            if let Some(x) = self.telemetry.state(t_s) {
+                g.apply(&x, &mut sp);
+            }
+        }
         let finite = sp
             .p_ned_m
             .iter()
