@@ -251,3 +251,29 @@ fn with_the_guard_off_the_plan_is_sent_as_planned_into_the_margin() {
     let p = s.last_setpoint();
     assert!((p.vx - 1.0).abs() < 1e-5, "{p:?}");
 }
+
+#[test]
+fn a_hold_stops_short_of_a_wall_its_stopping_point_lies_in() {
+    // GIVEN a flown plan north at 1 m/s (its stopping point at 1 m/s² is 0.5 m ahead) and a
+    // wall 0.2 m beyond the margin of the footprint ahead
+    let (mut link, mut s) = flying_a_plan();
+    s.velocity = [1.0, 0.0, 0.0];
+    s.run(&mut link, 0.05);
+    let wall = wall_ahead(&mut link, &s, -0.2);
+    link.offer_segments(&[wall], [s.position[0], s.position[1]]);
+    // WHEN the scan goes stale
+    let from = s.position[0];
+    s.scans = false;
+    s.run_until(&mut link, 1.0, |l| l.phase() != Phase::Active)
+        .expect("never held");
+    s.run(&mut link, 0.1);
+    assert_eq!(holding(&link), Some(HoldReason::StaleScan));
+    // THEN the hold is short of the margin, not 0.5 m ahead, and at rest
+    let p = s.last_setpoint();
+    let ahead = f64::from(p.x) - from;
+    assert!(
+        (0.15..=0.2 + 1e-4).contains(&ahead),
+        "held {ahead:.3} m ahead: {p:?}"
+    );
+    assert!(p.vx == 0.0 && p.afx == 0.0, "{p:?}");
+}

@@ -141,7 +141,8 @@ section! {
         yaw_rate_feedforward: bool = false, (any);
         /// A setpoint never asks the vehicle to move deeper into the clearance margin of a seen
         /// segment it is already inside: the component towards it is removed from the
-        /// position offset, velocity and acceleration sent (`link::guard`).
+        /// position offset, velocity and acceleration sent (`link::guard`). It also stops a
+        /// hold's stopping point short of going deeper into a seen segment's margin.
         setpoint_guard: bool = true, (any);
         /// SET_POSITION_TARGET_LOCAL_NED stream rate, Hz (fixed, from the latest plan).
         setpoint_rate_hz: f64 = 30.0, (20 <= x <= 50);

@@ -97,6 +97,37 @@ impl SetpointGuard {
     }
 }
 
+impl SetpointGuard {
+    /// The largest fraction f ∈ [0, 1] of the horizontal displacement `d_ne_m` such that the
+    /// footprint of `x`, moved along it as far as f·d, never goes deeper into the clearance
+    /// margin of the segments than it is at `x` (checked every 2 cm of the way, so a thin
+    /// pillar is not jumped over). A hold's stopping point is shortened by it.
+    pub fn clear_fraction(&self, x: &State, d_ne_m: [f64; 2]) -> f64 {
+        let len = d_ne_m[0].hypot(d_ne_m[1]);
+        if !(len.is_finite() && len > 0.0) {
+            return if len == 0.0 { 1.0 } else { 0.0 };
+        }
+        let start = self.clearance.violation(x);
+        if !start.is_finite() {
+            return 0.0;
+        }
+        let steps = (len / STOP_CHECK_M).ceil().clamp(1.0, 500.0) as usize;
+        let mut moved = *x;
+        for j in 1..=steps {
+            let f = j as f64 / steps as f64;
+            moved[ix::PN] = x[ix::PN] + f * d_ne_m[0];
+            moved[ix::PE] = x[ix::PE] + f * d_ne_m[1];
+            if self.clearance.violation(&moved) > start + 1e-9 {
+                return (j - 1) as f64 / steps as f64;
+            }
+        }
+        1.0
+    }
+}
+
+/// Spacing of the footprint checks along a hold's way to its stopping point, m.
+const STOP_CHECK_M: f64 = 0.02;
+
 /// Projects `d` on the cone {d · n ≥ 0 for every n}: a few passes of half-plane projections
 /// (two normals at most 90° apart converge in one), then zero if a pass still left `d`
 /// pointing into one of them.
@@ -280,6 +311,43 @@ mod tests {
                 assert!(dot(d, *n) >= -1e-9, "angle {k}: {d:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_stopping_point_is_cut_short_of_the_margin_and_never_jumps_a_pillar() {
+        let (mut g, prm) = guard();
+        let (x, reach) = vehicle(&prm);
+        // A wall 0.3 m beyond the margin ahead: 1 m north is cut to about 0.3 m.
+        let room = 0.3;
+        g.set_segments(
+            &[wall([reach[0] + MARGIN + room, 0.0], [0.0, 1.0], 0)],
+            [0.0; 2],
+        );
+        let f = g.clear_fraction(&x, [1.0, 0.0]);
+        assert!((room - 0.02..=room).contains(&f), "{f}");
+        // Sideways along the wall, nothing is in the way.
+        assert_eq!(g.clear_fraction(&x, [0.0, 1.0]), 1.0);
+        // A stopping point beyond a thin post in front of a prop: its end is clear, the way
+        // is not.
+        let e = Footprint::at(&prm, [0.0, 0.0], 0.0, x[ix::ALPHA]).rotors_m[0][1];
+        let post = Segment {
+            start_m: [reach[0] + MARGIN + room, e - 0.02],
+            end_m: [reach[0] + MARGIN + room, e + 0.02],
+            cluster: 0,
+        };
+        g.set_segments(&[post], [0.0; 2]);
+        let f = g.clear_fraction(&x, [2.0, 0.0]);
+        assert!(f * 2.0 <= room + 0.02, "{f}");
+        // Already inside the margin, moving no deeper is allowed, deeper is not.
+        g.set_segments(
+            &[wall([reach[0] + 0.5 * MARGIN, 0.0], [0.0, 1.0], 0)],
+            [0.0; 2],
+        );
+        assert_eq!(g.clear_fraction(&x, [0.5, 0.0]), 0.0);
+        assert_eq!(g.clear_fraction(&x, [-0.5, 0.0]), 1.0);
+        // No displacement, or one that is not finite.
+        assert_eq!(g.clear_fraction(&x, [0.0, 0.0]), 1.0);
+        assert_eq!(g.clear_fraction(&x, [f64::NAN, 0.0]), 0.0);
     }
 
     #[test]

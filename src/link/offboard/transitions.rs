@@ -214,7 +214,8 @@ impl Offboard {
     }
 
     /// Brakes to a hold when it was flying (`from_active`): the stopping point at
-    /// `safety.brake_decel_mps2` ahead of the vehicle, at rest, its current heading, the joint
+    /// `safety.brake_decel_mps2` ahead of the vehicle (with `link.setpoint_guard`, short of
+    /// going deeper into a seen segment's margin), at rest, its current heading, the joint
     /// as last commanded; without fresh telemetry, the last setpoint sent, at rest. A hold
     /// whose reason changes keeps its setpoint.
     pub(super) fn enter_hold(&mut self, t_s: f64, reason: HoldReason, from_active: bool) {
@@ -239,8 +240,15 @@ impl Offboard {
         let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
         let k = speed / (2.0 * self.timing.brake_decel_mps2);
         let mut sp = Setpoint::at_rest(x);
+        // Where the stopping point lies in (or beyond) a seen obstacle, the hold stops short
+        // of it: no deeper into the clearance margin than the vehicle is now, which the
+        // autopilot brakes harder for. The climb or descent is kept as it is.
+        let f = self
+            .guard
+            .as_ref()
+            .map_or(1.0, |g| g.clear_fraction(x, [v[0] * k, v[1] * k]));
         for i in 0..3 {
-            sp.p_ned_m[i] += v[i] * k;
+            sp.p_ned_m[i] += v[i] * k * if i < 2 { f } else { 1.0 };
         }
         sp.joint_rad = self.telemetry.joint_command_rad();
         sp
