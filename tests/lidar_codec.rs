@@ -399,3 +399,49 @@ fn a_clean_stream_drops_nothing() {
     assert_eq!(nodes(&events), sent);
     assert_eq!(d.stats, Default::default());
 }
+
+#[test]
+fn a_reset_drops_a_half_received_stream_and_waits_for_the_next_descriptor() {
+    // GIVEN a measurement stream cut off two bytes into a node (a request was just sent)
+    let (first, _) = standard_stream(&[(100, 400), (200, 800)]);
+    let mut d = Decoder::new();
+    assert_eq!(d.stream(), None, "no descriptor yet");
+    let mut out = Vec::new();
+    d.feed(&first[..first.len() - 3], &mut out);
+    let desc = Descriptor::multiple(5, AnswerType::Measurement);
+    assert_eq!(d.stream(), Some(desc), "decoding a measurement stream");
+    assert_eq!(nodes(&out).len(), 1);
+    // WHEN the decoder is reset and the device answers with a new stream
+    d.reset();
+    assert_eq!(d.stream(), None, "waiting for a descriptor after the reset");
+    let (second, sent) = standard_stream(&[(1000, 1200), (2000, 1600), (3000, 2000)]);
+    let mut out = Vec::new();
+    d.feed(&second, &mut out);
+    // THEN exactly the new stream's nodes arrive: the old stream's two bytes are gone (kept,
+    // they would shift every node of the new stream), and nothing was counted as dropped
+    assert_eq!(nodes(&out), sent);
+    assert_eq!(d.stats, Default::default(), "{:?}", d.stats);
+    assert_eq!(d.stream(), Some(desc));
+}
+
+#[test]
+fn garbage_without_a_sync_is_counted_byte_for_byte_and_a_trailing_a5_is_kept() {
+    // GIVEN 300 bytes that hold no A5 5A sync, the last one an A5
+    let mut garbage: Vec<u8> = (0..299u32).map(|i| (i * 7 % 0xA5) as u8).collect();
+    assert!(!garbage.contains(&0xA5));
+    garbage.push(0xA5);
+    let mut d = Decoder::new();
+    let mut out = Vec::new();
+    // WHEN they come in two reads
+    d.feed(&garbage[..150], &mut out);
+    d.feed(&garbage[150..], &mut out);
+    // THEN nothing is decoded and every byte but the trailing A5 is counted as skipped
+    assert!(out.is_empty(), "{out:?}");
+    assert_eq!(d.stats.skipped_bytes, 299);
+    // AND the A5 starts the descriptor that follows
+    let (stream, sent) = standard_stream(&[(640, 1000)]);
+    assert_eq!(stream[0], 0xA5);
+    d.feed(&stream[1..], &mut out);
+    assert_eq!(nodes(&out), sent);
+    assert_eq!(d.stats.skipped_bytes, 299);
+}
