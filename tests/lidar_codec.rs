@@ -445,3 +445,32 @@ fn garbage_without_a_sync_is_counted_byte_for_byte_and_a_trailing_a5_is_kept() {
     assert_eq!(nodes(&out), sent);
     assert_eq!(d.stats.skipped_bytes, 299);
 }
+
+#[test]
+fn a_single_response_too_short_for_its_type_is_passed_raw_and_counted() {
+    // GIVEN two GET_HEALTH answers of 2 bytes (a health answer is 3), then a good one
+    let mut bytes = Vec::new();
+    for _ in 0..2 {
+        bytes.extend(Descriptor::single(2, AnswerType::DevHealth).encode());
+        bytes.extend([0x00, 0x00]);
+    }
+    let good = Health {
+        status: HealthStatus::Warning,
+        error_code: 0x1234,
+    };
+    bytes.extend(Descriptor::single(3, AnswerType::DevHealth).encode());
+    bytes.extend(good.encode());
+    let (events, d) = decode_all(&bytes);
+    // THEN each short one is a raw response, counted; the good one decodes
+    let raw = Event::Response {
+        answer: AnswerType::DevHealth,
+        payload: vec![0, 0],
+    };
+    let answers: Vec<&Event> = events
+        .iter()
+        .filter(|e| !matches!(e, Event::Descriptor(_)))
+        .collect();
+    assert_eq!(answers, [&raw, &raw, &Event::Health(good)], "{events:?}");
+    assert_eq!(d.stats.bad_responses, 2);
+    assert_eq!(d.stats.skipped_bytes, 0);
+}

@@ -46,9 +46,16 @@ fn a_stale_scan_brakes_to_a_hold_at_once_and_resumes_without_a_jump() {
     // THEN within safety.scan_timeout_s (0.3 s) of the last revolution, plus one scan period
     assert!(s.t - last_scan <= 0.3 + 0.1 + 0.02, "held after {took} s");
     assert_eq!(holding(&link), Some(HoldReason::StaleScan));
-    s.run(&mut link, 0.2);
+    // Braking at safety.brake_decel_mps2 along a trajectory from where the vehicle was, its
+    // deceleration fed forward...
+    s.run(&mut link, 0.1);
     let p = s.last_setpoint();
-    // Stopping point: 0.4²/(2·1.0) = 0.08 m ahead; at rest; the vehicle's own heading.
+    assert!(p.afx == -1.0 && p.vx > 0.0 && p.vx < 0.4, "{p:?}");
+    assert!(p.x > 1.0 && p.x < 1.08, "{p:?}");
+    // ...to the stopping point, 0.4²/(2·1.0) = 0.08 m ahead, after 0.4 s; at rest; the
+    // vehicle's own heading.
+    s.run(&mut link, 0.35);
+    let p = s.last_setpoint();
     assert!(
         (p.x - 1.08).abs() < 1e-5 && p.vx == 0.0 && p.afx == 0.0,
         "{p:?}"
@@ -169,27 +176,43 @@ fn a_hold_is_not_left_for_the_pilot_mode_by_the_link() {
 }
 
 #[test]
-fn the_planners_braking_fallback_is_not_flown_the_link_holds_a_fixed_point() {
+fn the_planners_braking_fallback_is_not_flown_the_link_brakes_to_a_fixed_point() {
     // GIVEN a flown plan WHEN the planner returns its fallback (consecutive failures) THEN
-    // the link holds one fixed stopping point — a braking plan re-anchored at the moving
-    // vehicle every cycle and sampled ahead would chase it — and resumes on a good plan.
+    // the link brakes along one trajectory, anchored where the vehicle was, to one fixed
+    // stopping point (a braking plan re-anchored at the moving vehicle every cycle would
+    // start braking afresh each time and never stop), and resumes on a good plan.
     let (mut link, mut s) = flying_a_plan();
     s.velocity = [0.0, 0.0, -1.0]; // climbing at 1 m/s
     s.run(&mut link, 0.1);
     link.note_planner(false);
     s.run(&mut link, 0.05);
     assert_eq!(holding(&link), Some(HoldReason::PlannerFailed));
-    let held = s.last_setpoint();
-    assert!(
-        (f64::from(held.z) - (-1.5 - 0.5)).abs() < 1e-5,
-        "stop 1²/(2·1) m above: {held:?}"
-    );
+    let t0 = s.t - 0.05;
+    let mut stopped = None;
     for k in 0..20 {
         s.position[2] -= 0.1; // the vehicle keeps rising for a while
         link.note_planner(false);
         s.run(&mut link, 0.1);
-        assert_eq!(s.last_setpoint().z, held.z, "the hold moved at step {k}");
+        let sp = s.last_setpoint();
+        // z(τ) = −1.5 − (τ − ½τ²) from the hold's start (within a poll of t0), the
+        // deceleration (1 m/s², downwards against the climb) fed forward, whatever the
+        // vehicle does; at rest 1²/(2·1) = 0.5 m up after 1 s.
+        let tau = (s.t - t0).min(1.0);
+        let z = -1.5 - (tau - 0.5 * tau * tau);
+        assert!((f64::from(sp.z) - z).abs() < 0.02, "step {k}: {sp:?}");
+        if s.t - t0 < 0.9 {
+            assert!(sp.afz == 1.0 && sp.vz < 0.0, "braking at step {k}: {sp:?}");
+        }
+        if s.t - t0 > 1.1 {
+            let held = *stopped.get_or_insert(sp.z);
+            assert!((f64::from(held) + 2.0).abs() < 1e-5, "{sp:?}");
+            assert!(
+                sp.z == held && sp.vz == 0.0 && sp.afz == 0.0,
+                "step {k}: {sp:?}"
+            );
+        }
     }
+    assert!(stopped.is_some());
     link.note_planner(true);
     s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
         .expect("resumed");
@@ -253,7 +276,7 @@ fn with_the_guard_off_the_plan_is_sent_as_planned_into_the_margin() {
 }
 
 #[test]
-fn a_hold_stops_short_of_a_wall_its_stopping_point_lies_in() {
+fn a_hold_brakes_harder_for_a_wall_its_stopping_point_lies_in() {
     // GIVEN a flown plan north at 1 m/s (its stopping point at 1 m/s² is 0.5 m ahead) and a
     // wall 0.2 m beyond the margin of the footprint ahead
     let (mut link, mut s) = flying_a_plan();
@@ -268,11 +291,15 @@ fn a_hold_stops_short_of_a_wall_its_stopping_point_lies_in() {
         .expect("never held");
     s.run(&mut link, 0.1);
     assert_eq!(holding(&link), Some(HoldReason::StaleScan));
-    // THEN the hold is short of the margin, not 0.5 m ahead, and at rest
+    // THEN it brakes harder than safety.brake_decel_mps2 (1 m/s², 0.5 m), ×1.5 a step until
+    // the stop keeps the margin: 3.375 m/s², 0.148 m
+    let p = s.last_setpoint();
+    assert!((p.afx + 3.375).abs() < 1e-5, "{p:?}");
+    s.run(&mut link, 0.5);
     let p = s.last_setpoint();
     let ahead = f64::from(p.x) - from;
     assert!(
-        (0.15..=0.2 + 1e-4).contains(&ahead),
+        (0.1..=0.2 + 1e-4).contains(&ahead),
         "held {ahead:.3} m ahead: {p:?}"
     );
     assert!(p.vx == 0.0 && p.afx == 0.0, "{p:?}");

@@ -141,8 +141,7 @@ section! {
         yaw_rate_feedforward: bool = false, (any);
         /// A setpoint never asks the vehicle to move deeper into the clearance margin of a seen
         /// segment it is already inside: the component towards it is removed from the
-        /// position offset, velocity and acceleration sent (`link::guard`). It also stops a
-        /// hold's stopping point short of going deeper into a seen segment's margin.
+        /// position offset, velocity and acceleration sent (`link::guard`).
         setpoint_guard: bool = true, (any);
         /// SET_POSITION_TARGET_LOCAL_NED stream rate, Hz (fixed, from the latest plan).
         setpoint_rate_hz: f64 = 30.0, (20 <= x <= 50);
@@ -185,11 +184,12 @@ section! {
         /// After this many consecutive failed cycles the planner flies a braking/hold plan
         /// instead of the previous plan shifted.
         fallback_after_failures: usize = 3, (1 <= x <= 100);
-        /// Deceleration of the braking plan, m/s².
+        /// Deceleration of the planner's braking plan and of the link's braking to a hold
+        /// (`link::brake`, fed forward to the autopilot), m/s².
         brake_decel_mps2: f64 = 1.0, (x > 0);
-        /// The braking plan brakes harder, up to this, when braking at `brake_decel_mps2` would
-        /// run into the clearance margin of a seen obstacle, m/s² (the follower's 30° tilt
-        /// limit gives 5.7).
+        /// Both brake harder, up to this, when braking at `brake_decel_mps2` would run into
+        /// the clearance margin of a seen obstacle, m/s² (the follower's 30° tilt limit gives
+        /// 5.7).
         brake_decel_max_mps2: f64 = 4.0, (x > 0);
         /// The braking plan assumes the acceleration the vehicle's tilt gives when braking
         /// starts fades out linearly over this long (the autopilot turning the vehicle), so it

@@ -98,6 +98,12 @@ impl SetpointGuard {
 }
 
 impl SetpointGuard {
+    /// Moves the position of `x` the shortest way out of the segments' clearance margin, by
+    /// at most `max_shift_m` ([`Clearance::push_out`]); returns the violation left.
+    pub fn push_out(&self, x: &mut State, max_shift_m: f64) -> f64 {
+        self.clearance.push_out(x, max_shift_m)
+    }
+
     /// The largest fraction f ∈ [0, 1] of the horizontal displacement `d_ne_m` such that the
     /// footprint of `x`, moved along it as far as f·d, never goes deeper into the clearance
     /// margin of the segments than it is at `x` (checked every 2 cm of the way, so a thin

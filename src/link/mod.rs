@@ -4,6 +4,7 @@
 //! the tests. The simulated autopilot is in `sim::autopilot`; the daemon's tokio transport in
 //! `daemon::transport`.
 
+pub mod brake;
 pub mod codec;
 pub mod endpoint;
 pub mod frames;
@@ -15,6 +16,7 @@ pub mod stream;
 pub mod telemetry;
 pub mod udp;
 
+pub use brake::Brake;
 pub use endpoint::Endpoint;
 pub use guard::SetpointGuard;
 pub use offboard::{HoldReason, LinkEvent, Offboard, Phase};

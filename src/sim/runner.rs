@@ -15,11 +15,11 @@ use super::rng::Rng;
 use super::world::World;
 use crate::config::Config;
 use crate::link::setpoint::{self, Setpoint};
-use crate::link::SetpointGuard;
+use crate::link::{Brake, SetpointGuard};
 use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
 use crate::mpc::clearance::ClearanceParams;
-use crate::mpc::{Clock, PlannerOutput};
+use crate::mpc::{Clock, PlanStatus, PlannerOutput};
 use crate::pipeline::{Cycle, PlanStage};
 
 pub use crate::pipeline::PLANNER_RATE_HZ;
@@ -222,12 +222,15 @@ pub fn run(
     let fol_dt = 1.0 / cfg.sim.follower_rate_hz;
     let wps = &world.reference.waypoints_m;
     let lead = cfg.link.setpoint_lead_s;
-    let mut guard = cfg.link.setpoint_guard.then(|| {
-        SetpointGuard::new(
-            ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
-            &prm,
-        )
-    });
+    // The link's view of the seen segments: setpoints are shaped against them
+    // (`link.setpoint_guard`), a hold brakes short of them.
+    let mut guard = SetpointGuard::new(
+        ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
+        &prm,
+    );
+    let shape = cfg.link.setpoint_guard;
+    // The hold after a planner fallback or a rejected input, as the daemon's link flies it.
+    let mut brake: Option<Brake> = None;
     let steps = (world.duration_s / dt).ceil() as usize;
     let mut st = Stats::new(world, &prm);
     st.dt_s = dt;
@@ -241,6 +244,7 @@ pub fn run(
         },
     );
     let (mut u_cmd, mut next_fol) = ([prm.hover_thrust_n(); 4], 0.0);
+    let mut cycle = None;
     for step in 0..=steps {
         let t = step as f64 * dt;
         let x = plant.x;
@@ -255,29 +259,46 @@ pub fn run(
                 t,
             );
             // The daemon's own perception and planning stage.
-            let mut c = stage.cycle(x, &scan, t, clock);
+            let c = stage.cycle(x, &scan, t, clock);
             st.record_cycle(&c.output, [x[0], x[1]], wps);
-            if let Ok(o) = &c.output {
-                plan = Some(o.plan.clone());
-            }
-            if let Some(g) = guard.as_mut() {
-                g.set_segments(&c.segments, [x[ix::PN], x[ix::PE]]);
-            }
-            if let Some(p) = &plan {
-                sp = setpoint::sample(p, t + lead);
-                if let Some(g) = guard.as_mut() {
-                    st.guarded += g.apply(&x, &mut sp) as usize;
+            guard.set_segments(&c.segments, [x[ix::PN], x[ix::PE]]);
+            // Like the daemon's link (`Companion::take_cycle`): the planner's fallback (its
+            // braking plan) or a rejected input is not flown; the link brakes to a hold along
+            // its own trajectory, anchored where the first such cycle found the vehicle, until
+            // a plan that is not a fallback comes.
+            match &c.output {
+                Ok(o) if !matches!(o.status, PlanStatus::Fallback { .. }) => {
+                    plan = Some(o.plan.clone());
+                    brake = None;
+                }
+                _ => {
+                    plan = None;
+                    brake = brake.or_else(|| {
+                        Some(Brake::new(
+                            &x,
+                            t,
+                            sp.joint_rad,
+                            cfg.safety.brake_decel_mps2,
+                            cfg.safety.brake_decel_max_mps2,
+                            Some(&guard),
+                        ))
+                    });
                 }
             }
+            cycle = Some(c);
+        }
+        // The setpoint moves along the latest plan, or the hold's braking.
+        if let Some(b) = &brake {
+            sp = b.setpoint(t);
+        } else if let Some(p) = &plan {
+            sp = setpoint::sample(p, t + lead);
+            if shape {
+                st.guarded += guard.apply(&x, &mut sp) as usize;
+            }
+        }
+        if let Some(mut c) = cycle.take() {
             c.setpoint = sp;
             observer(&c);
-        } else if let Some(p) = &plan {
-            // Between cycles the setpoint moves along the latest plan (on a cycle it was just
-            // sampled above).
-            sp = setpoint::sample(p, t + lead);
-            if let Some(g) = guard.as_mut() {
-                st.guarded += g.apply(&x, &mut sp) as usize;
-            }
         }
         if t + 1e-12 >= next_fol {
             // The follower gets what the link would send: no yaw rate unless it is sent.

@@ -29,7 +29,7 @@ use super::codec::{self, MavHeader, MavMessage, PX4_MAIN_MODE_OFFBOARD};
 use super::frames::Target;
 use super::telemetry::{JointModel, Telemetry};
 use super::Setpoint;
-use super::SetpointGuard;
+use super::{Brake, SetpointGuard};
 use crate::config::Config;
 use crate::model::{State, VehicleParams};
 use crate::mpc::clearance::ClearanceParams;
@@ -53,8 +53,10 @@ struct Timing {
     scan_timeout_s: f64,
     lead_s: f64,
     brake_decel_mps2: f64,
+    brake_decel_max_mps2: f64,
     yaw_offset_factor: f64,
     yaw_rate_feedforward: bool,
+    setpoint_guard: bool,
     takeoff_altitude_m: f64,
 }
 
@@ -87,11 +89,14 @@ pub struct Offboard {
     landed: Option<bool>,
     telemetry: Telemetry,
     plan: Option<Plan>,
-    /// Shapes the plan's setpoints against the latest seen segments (`link.setpoint_guard`).
-    guard: Option<SetpointGuard>,
+    /// The latest seen segments: the plan's setpoints are shaped against them
+    /// (`link.setpoint_guard`) and a hold's braking stops short of them.
+    guard: SetpointGuard,
     /// Plans from states measured before this time are not flown.
     session_s: f64,
     hold: Setpoint,
+    /// The hold's braking trajectory, from where the vehicle was when it began.
+    brake: Option<Brake>,
     last_sent: Option<Setpoint>,
     last_scan_s: Option<f64>,
     /// Whether the last plan was not the planner's fallback.
@@ -129,8 +134,10 @@ impl Offboard {
                 scan_timeout_s: cfg.safety.scan_timeout_s,
                 lead_s: l.setpoint_lead_s,
                 brake_decel_mps2: cfg.safety.brake_decel_mps2,
+                brake_decel_max_mps2: cfg.safety.brake_decel_max_mps2,
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
                 yaw_rate_feedforward: l.yaw_rate_feedforward,
+                setpoint_guard: l.setpoint_guard,
                 takeoff_altitude_m: l.takeoff_altitude_m,
             },
             autonomy: Autonomy {
@@ -148,14 +155,13 @@ impl Offboard {
                 yaw_offset_factor: cfg.vehicle.yaw_offset_factor,
             }),
             plan: None,
-            guard: l.setpoint_guard.then(|| {
-                SetpointGuard::new(
-                    ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
-                    &VehicleParams::from(&cfg.vehicle),
-                )
-            }),
+            guard: SetpointGuard::new(
+                ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
+                &VehicleParams::from(&cfg.vehicle),
+            ),
             session_s: f64::INFINITY,
             hold: Setpoint::default(),
+            brake: None,
             last_sent: None,
             last_scan_s: None,
             planner_ok: true,
@@ -260,11 +266,9 @@ impl Offboard {
 
     /// The obstacle segments (world frame) of the latest scan, seen from `vehicle_ne_m`: the
     /// setpoint guard keeps the plan's setpoints from pushing the vehicle deeper into their
-    /// clearance margin.
+    /// clearance margin, and a hold's braking stops short of them.
     pub fn offer_segments(&mut self, segments: &[Segment], vehicle_ne_m: [f64; 2]) {
-        if let Some(g) = self.guard.as_mut() {
-            g.set_segments(segments, vehicle_ne_m);
-        }
+        self.guard.set_segments(segments, vehicle_ne_m);
     }
 
     /// The setpoint the plan being flown gives at `t_s` (at t + lead, through the guard);
@@ -390,7 +394,8 @@ impl Offboard {
                 self.follow_setpoint(t_s)
             }
             Phase::Active => self.plan_setpoint(t_s).unwrap_or(self.hold),
-            Phase::Hold(_) | Phase::TakingOff => self.hold,
+            Phase::Hold(_) => self.brake.map_or(self.hold, |b| b.setpoint(t_s)),
+            Phase::TakingOff => self.hold,
         };
         if self.setpoints.due(t_s, self.timing.setpoint_period_s) {
             let ms = (t_s * 1000.0).max(0.0) as u64 as u32;

@@ -3,8 +3,7 @@
 use super::phase::{in_session, session_phase, Situation};
 use super::{Autonomy, HoldReason, LinkEvent, Offboard, Phase};
 use crate::link::codec::PX4_MAIN_MODE_OFFBOARD;
-use crate::link::{setpoint, Setpoint};
-use crate::model::{ix, State};
+use crate::link::{setpoint, Brake, Setpoint};
 use mavlink::dialects::common::{MavCmd, MavSeverity};
 
 /// Within this of the take-off altitude (m), the take-off is done.
@@ -115,6 +114,9 @@ impl Offboard {
         }
         let prev = self.phase;
         self.phase = next;
+        if !matches!(next, Phase::Hold(_)) {
+            self.brake = None;
+        }
         use Phase::{Arming, Following, RequestingOffboard, WaitingForAutopilot};
         match (prev, next) {
             (WaitingForAutopilot, Following) => {
@@ -213,15 +215,26 @@ impl Offboard {
         }
     }
 
-    /// Brakes to a hold when it was flying (`from_active`): the stopping point at
-    /// `safety.brake_decel_mps2` ahead of the vehicle (with `link.setpoint_guard`, short of
-    /// going deeper into a seen segment's margin), at rest, its current heading, the joint
-    /// as last commanded; without fresh telemetry, the last setpoint sent, at rest. A hold
-    /// whose reason changes keeps its setpoint.
+    /// Brakes to a hold when it was flying (`from_active`): along a braking trajectory from
+    /// the vehicle's state ([`Brake`]: `safety.brake_decel_mps2`, harder up to
+    /// `brake_decel_max_mps2` where the way runs deeper into a seen segment's margin), then
+    /// at rest at its stopping point, the current heading, the
+    /// joint as last commanded; without fresh telemetry, the last setpoint sent, at rest. A
+    /// hold whose reason changes keeps its setpoint and trajectory.
     pub(super) fn enter_hold(&mut self, t_s: f64, reason: HoldReason, from_active: bool) {
         if from_active {
-            self.hold = match self.vehicle_state(t_s) {
-                Some(x) => self.brake_setpoint(&x),
+            self.brake = self.vehicle_state(t_s).map(|x| {
+                Brake::new(
+                    &x,
+                    t_s,
+                    self.telemetry.joint_command_rad(),
+                    self.timing.brake_decel_mps2,
+                    self.timing.brake_decel_max_mps2,
+                    Some(&self.guard),
+                )
+            });
+            self.hold = match self.brake {
+                Some(b) => b.setpoint(f64::INFINITY),
                 None => self.last_sent.map_or(self.hold, |s| Setpoint {
                     v_ned_mps: [0.0; 3],
                     a_ned_mps2: [0.0; 3],
@@ -233,25 +246,6 @@ impl Offboard {
         self.events.push(LinkEvent::Holding(reason));
         let text = format!("morphoplan: HOLD, {}", reason.describe());
         self.say(MavSeverity::MAV_SEVERITY_WARNING, &text);
-    }
-
-    pub(super) fn brake_setpoint(&self, x: &State) -> Setpoint {
-        let v = [x[ix::VN], x[ix::VE], x[ix::VD]];
-        let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
-        let k = speed / (2.0 * self.timing.brake_decel_mps2);
-        let mut sp = Setpoint::at_rest(x);
-        // Where the stopping point lies in (or beyond) a seen obstacle, the hold stops short
-        // of it: no deeper into the clearance margin than the vehicle is now, which the
-        // autopilot brakes harder for. The climb or descent is kept as it is.
-        let f = self
-            .guard
-            .as_ref()
-            .map_or(1.0, |g| g.clear_fraction(x, [v[0] * k, v[1] * k]));
-        for i in 0..3 {
-            sp.p_ned_m[i] += v[i] * k * if i < 2 { f } else { 1.0 };
-        }
-        sp.joint_rad = self.telemetry.joint_command_rad();
-        sp
     }
 
     /// The vehicle's position and heading at rest, the joint as commanded.
@@ -270,9 +264,9 @@ impl Offboard {
     /// exists and is finite.
     pub(super) fn plan_setpoint(&mut self, t_s: f64) -> Option<Setpoint> {
         let mut sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
-        if let Some(g) = self.guard.as_mut() {
+        if self.timing.setpoint_guard {
             if let Some(x) = self.telemetry.state(t_s) {
-                g.apply(&x, &mut sp);
+                self.guard.apply(&x, &mut sp);
             }
         }
         let finite = sp
