@@ -474,3 +474,41 @@ fn a_single_response_too_short_for_its_type_is_passed_raw_and_counted() {
     assert_eq!(d.stats.bad_responses, 2);
     assert_eq!(d.stats.skipped_bytes, 0);
 }
+
+#[test]
+fn a_stream_descriptor_with_the_wrong_frame_size_is_garbage_and_a_single_one_is_not() {
+    // A measurement stream's frames have its type's size: 5, 84 (express and dense), 132
+    // (ultra). A descriptor claiming another size is garbage that happens to hold a sync: it
+    // is skipped, and the stream that follows decodes as if it were not there.
+    let (stream, sent) = standard_stream(&[(640, 1000), (1280, 2000), (1920, 3000)]);
+    for (answer, len) in [
+        (AnswerType::Measurement, 6),
+        (AnswerType::Capsuled, 80),
+        (AnswerType::DenseCapsuled, 5),
+        (AnswerType::UltraCapsuled, 84),
+    ] {
+        let mut bytes = Descriptor::multiple(len, answer).encode().to_vec();
+        bytes.extend(&stream);
+        let (events, d) = decode_all(&bytes);
+        assert_eq!(nodes(&events), sent, "{answer:?} {len}");
+        let descriptors: Vec<&Event> = events
+            .iter()
+            .filter(|e| matches!(e, Event::Descriptor(_)))
+            .collect();
+        assert_eq!(descriptors.len(), 1, "{answer:?} {len}: {events:?}");
+        assert!(d.stats.skipped_bytes > 0, "{answer:?} {len}");
+    }
+    // A single response of any length up to the bound is plausible, even an empty one.
+    let mut bytes = Descriptor::single(0, AnswerType::Other(0x42))
+        .encode()
+        .to_vec();
+    bytes.extend(&stream);
+    let (events, d) = decode_all(&bytes);
+    let empty = Event::Response {
+        answer: AnswerType::Other(0x42),
+        payload: vec![],
+    };
+    assert!(events.contains(&empty), "{events:?}");
+    assert_eq!(nodes(&events), sent);
+    assert_eq!(d.stats.skipped_bytes, 0);
+}
