@@ -110,7 +110,7 @@ impl LinkStage {
             _ => false,
         };
         let flown = if taken {
-            self.offboard.plan_setpoint_at(c.t_s)
+            self.offboard.plan_setpoint(c.t_s)
         } else {
             None
         };

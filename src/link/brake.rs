@@ -65,13 +65,9 @@ impl Brake {
             // only bounds the loop.
             for _ in 0..32 {
                 let stop_m = speed * speed / (2.0 * decel);
-                let f = g.clear_fraction(x, [dir[0] * stop_m, dir[1] * stop_m]);
-                if f >= 1.0 {
-                    break;
-                }
-                if decel >= max {
-                    // The hardest braking allowed still runs deeper: it is the best there is
-                    // (a shorter stop would ask for more than the autopilot is allowed).
+                // Clear, or the hardest braking allowed still runs deeper: it is the best there
+                // is (a shorter stop would ask for more than the autopilot is allowed).
+                if decel >= max || g.clear_fraction(x, [dir[0] * stop_m, dir[1] * stop_m]) >= 1.0 {
                     break;
                 }
                 decel = (decel * 1.5).min(max);

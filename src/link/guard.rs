@@ -11,8 +11,8 @@
 //! first), the guard removes the component towards the segment from the position offset
 //! (setpoint − vehicle), the velocity and the acceleration feed-forward, as a projection on
 //! the free half-plane. A pair whose normal opposes one already kept (a squeeze between two
-//! faces more than 120° apart) is left out, so the vehicle may still move towards the roomier side. Outside the
-//! margin the setpoint passes unchanged.
+//! faces more than 120° apart) is left out, so the vehicle may still move towards the roomier
+//! side. Outside the margin the setpoint passes unchanged.
 
 use super::Setpoint;
 use crate::geom::dot;
@@ -95,9 +95,7 @@ impl SetpointGuard {
         }
         changed
     }
-}
 
-impl SetpointGuard {
     /// Moves the position of `x` the shortest way out of the segments' clearance margin, by
     /// at most `max_shift_m` ([`Clearance::push_out`]); returns the violation left.
     pub fn push_out(&self, x: &mut State, max_shift_m: f64) -> f64 {
@@ -107,7 +105,7 @@ impl SetpointGuard {
     /// The largest fraction f ∈ [0, 1] of the horizontal displacement `d_ne_m` such that the
     /// footprint of `x`, moved along it as far as f·d, never goes deeper into the clearance
     /// margin of the segments than it is at `x` (checked every 2 cm of the way, so a thin
-    /// pillar is not jumped over). A hold's stopping point is shortened by it.
+    /// pillar is not jumped over). A hold's braking ([`super::Brake`]) is chosen by it.
     pub fn clear_fraction(&self, x: &State, d_ne_m: [f64; 2]) -> f64 {
         let len = d_ne_m[0].hypot(d_ne_m[1]);
         if !(len.is_finite() && len > 0.0) {

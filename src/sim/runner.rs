@@ -80,10 +80,8 @@ pub(crate) struct Stats<'w> {
     in_contact: bool,
     max_alpha: f64,
     reached: Option<f64>,
-    /// Plant steps whose setpoint the guard changed.
-    pub(crate) guarded: usize,
-    /// The plant step, s.
-    pub(crate) dt_s: f64,
+    /// Time the setpoint guard changed the setpoint, s.
+    pub(crate) guard_s: f64,
 }
 
 impl<'w> Stats<'w> {
@@ -94,8 +92,7 @@ impl<'w> Stats<'w> {
             solve_ms: Vec::new(),
             iterations: 0,
             failures: 0,
-            guarded: 0,
-            dt_s: 0.0,
+            guard_s: 0.0,
             misses: 0,
             dev_sum: 0.0,
             dev_max: 0.0,
@@ -233,7 +230,6 @@ pub fn run(
     let mut brake: Option<Brake> = None;
     let steps = (world.duration_s / dt).ceil() as usize;
     let mut st = Stats::new(world, &prm);
-    st.dt_s = dt;
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -292,8 +288,8 @@ pub fn run(
             sp = b.setpoint(t);
         } else if let Some(p) = &plan {
             sp = setpoint::sample(p, t + lead);
-            if shape {
-                st.guarded += guard.apply(&x, &mut sp) as usize;
+            if shape && guard.apply(&x, &mut sp) {
+                st.guard_s += dt;
             }
         }
         if let Some(mut c) = cycle.take() {
@@ -348,7 +344,7 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
         },
         max_deviation_m: st.dev_max,
         max_joint_angle_rad: max_alpha,
-        guard_active_s: st.guarded as f64 * st.dt_s,
+        guard_active_s: st.guard_s,
         planner: PlannerStats {
             cycles,
             solve_ms_p50: metrics::percentile(&st.solve_ms, 50.0),

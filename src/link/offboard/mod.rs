@@ -271,12 +271,6 @@ impl Offboard {
         self.guard.set_segments(segments, vehicle_ne_m);
     }
 
-    /// The setpoint the plan being flown gives at `t_s` (at t + lead, through the guard);
-    /// None without one.
-    pub fn plan_setpoint_at(&mut self, t_s: f64) -> Option<Setpoint> {
-        self.plan_setpoint(t_s)
-    }
-
     /// Whether the planner's last output is flyable: false for its fallback (braking) plan or
     /// a rejected input, which hold the vehicle until a plan that is not a fallback comes.
     pub fn note_planner(&mut self, ok: bool) {

@@ -218,9 +218,9 @@ impl Offboard {
     /// Brakes to a hold when it was flying (`from_active`): along a braking trajectory from
     /// the vehicle's state ([`Brake`]: `safety.brake_decel_mps2`, harder up to
     /// `brake_decel_max_mps2` where the way runs deeper into a seen segment's margin), then
-    /// at rest at its stopping point, the current heading, the
-    /// joint as last commanded; without fresh telemetry, the last setpoint sent, at rest. A
-    /// hold whose reason changes keeps its setpoint and trajectory.
+    /// at rest at its stopping point, the current heading, the joint as last commanded;
+    /// without fresh telemetry, the last setpoint sent, at rest. A hold whose reason changes
+    /// keeps its setpoint and trajectory.
     pub(super) fn enter_hold(&mut self, t_s: f64, reason: HoldReason, from_active: bool) {
         if from_active {
             self.brake = self.vehicle_state(t_s).map(|x| {
@@ -262,7 +262,7 @@ impl Offboard {
 
     /// The plan's setpoint at t + lead, through the setpoint guard, when one from this session
     /// exists and is finite.
-    pub(super) fn plan_setpoint(&mut self, t_s: f64) -> Option<Setpoint> {
+    pub fn plan_setpoint(&mut self, t_s: f64) -> Option<Setpoint> {
         let mut sp = setpoint::sample(self.plan.as_ref()?, t_s + self.timing.lead_s);
         if self.timing.setpoint_guard {
             if let Some(x) = self.telemetry.state(t_s) {
