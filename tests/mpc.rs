@@ -650,3 +650,65 @@ fn unfinished_iterates_are_not_carried_from_failure_to_failure() {
     // AND the third starts cold: an iterate unfinished twice in a row is not carried again
     assert_eq!(its[2], 1, "{its:?}");
 }
+
+#[test]
+fn the_clearance_qps_start_well_scaled_and_take_about_ten_interior_point_iterations() {
+    // GIVEN the window and pillars problems of tests/data, cold, with the clearance rows on
+    // (the defaults' settling rule and caps)
+    for name in ["window_problem.json", "pillars_problem.json"] {
+        let (x0, segs, wps) = data_problem(name);
+        let mut cfg = Config::default();
+        cfg.mpc.time_budget_ms = 10_000.0;
+        let out = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+        assert!(out.status.is_success(), "{name}: {:?}", out.status);
+        // THEN each QP takes at most 12 interior-point iterations on average: with the slack's
+        // bound row unscaled, or rows without a segment still holding the slack (both pull
+        // Clarabel's least-squares start far from the solution), it took 17-19
+        let per_qp = f64::from(out.qp_iterations) / out.iterations as f64;
+        assert!(
+            per_qp <= 12.0,
+            "{name}: {} interior-point iterations over {} QPs",
+            out.qp_iterations,
+            out.iterations
+        );
+    }
+}
+
+#[test]
+fn the_cycle_interior_point_budget_stops_the_solve_where_the_next_qp_would_not_fit() {
+    // GIVEN the pillars problem, which cold needs three QPs of about ten interior-point
+    // iterations each, and budgets that end it after one QP and inside the first
+    let (x0, segs, wps) = data_problem("pillars_problem.json");
+    let mut cfg = config(25);
+    // One QP leaves a defect of 1.03e-2: accepted here, so that the stopped iterate is flown
+    // and can be compared.
+    cfg.mpc.acceptable_feasibility_tol = 0.05;
+    let free = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert!(free.iterations >= 3, "{}", free.iterations);
+    assert_ne!(free.status, PlanStatus::TimeBudget);
+    let first = {
+        cfg.mpc.cycle_qp_iterations = 1000;
+        cfg.mpc.max_sqp_iterations = 1;
+        plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0).qp_iterations
+    };
+    cfg.mpc.max_sqp_iterations = 50;
+    // A budget one short of two QPs at the first one's count: the second does not start.
+    cfg.mpc.cycle_qp_iterations = 2 * first - 1;
+    let one = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    // THEN the solve stops on the budget after exactly one QP, its step taken
+    assert_eq!(one.status, PlanStatus::TimeBudget, "{:?}", one.status);
+    assert_eq!(one.iterations, 1);
+    assert_eq!(one.qp_iterations, first);
+    // AND a budget smaller than the first QP cuts that QP short: the budget is never
+    // overspent, and the cut QP's step is not taken (no QP counts as solved; what is left is
+    // the cold guess, judged by the same acceptance rule as any stopped iterate)
+    cfg.mpc.cycle_qp_iterations = first - 3;
+    let cut = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert_eq!(cut.qp_iterations, first - 3);
+    assert_eq!(cut.iterations, 0);
+    assert_eq!(cut.status, PlanStatus::TimeBudget, "{:?}", cut.status);
+    // AND no budget leaves every cycle to the caps and the tolerances
+    cfg.mpc.cycle_qp_iterations = 0;
+    let unbudgeted = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert_eq!(unbudgeted.qp_iterations, free.qp_iterations);
+}

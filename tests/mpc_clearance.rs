@@ -209,16 +209,18 @@ fn a_start_inside_the_margin_is_feasible_and_the_plan_moves_away() {
 
 #[test]
 fn a_wall_seen_late_at_speed_flies_the_plan_that_stops_short_not_the_blind_braking_plan() {
-    // GIVEN the vehicle at 1.5 m/s north and a wall across its way, first seen 0.6 m ahead:
+    // GIVEN the vehicle at 1.5 m/s north and a wall across its way, first seen 0.54 m ahead:
     // the braking plan (1 m/s²) needs 1.1 m to stop, so it runs into the wall; no plan can
-    // keep the margin, and none may go deeper into it than the start (0 m allowed)
+    // keep the margin (the hardest stop the tilt bound allows puts the front props' edge at
+    // 0.51 m, the margin begins at 0.49; at 0.6 m the margin is exactly reachable and the
+    // solve converges clear of it), and none may go deeper into it than the start (0 m allowed)
     let mut cfg = config(true);
     cfg.mpc.acceptable_clearance_violation_m = 0.0;
     cfg.safety.brake_decel_mps2 = 1.0;
     // No harder braking (by default the braking plan would brake at up to 4 m/s² and stop
     // short): this test is of the branch that flies the iterate when braking cannot.
     cfg.safety.brake_decel_max_mps2 = 1.0;
-    let wall_n = 0.6;
+    let wall_n = 0.54;
     let segs = [seg([wall_n, -3.0], [wall_n, 3.0])];
     let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
     let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);

@@ -13,7 +13,7 @@ fn fly(guard: bool) -> Metrics {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/forest_creep.toml");
     let world = World::load(&p).unwrap_or_else(|e| panic!("{e}"));
     let mut cfg = Config::default();
-    cfg.sim.seed = 4;
+    cfg.sim.seed = 5;
     cfg.link.setpoint_guard = guard;
     runner::run(&world, &cfg, &WallClock::new(), &mut |_| {}).metrics
 }

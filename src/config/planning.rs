@@ -100,6 +100,10 @@ section! {
         yaw_rate_max_radps: f64 = 0.0, (0 <= x <= 20);
         /// Clarabel's iteration cap per QP.
         qp_max_iterations: u32 = 50, (5 <= x <= 1000);
+        /// Interior-point iterations a cycle may spend over all its QPs, a time cap that does not
+        /// depend on the machine's load (each is one KKT factorization); no QP starts that would
+        /// not fit at the last one's count, and one cut short is not taken; 0 = no cap.
+        cycle_qp_iterations: u32 = 0, (0 <= x <= 100000);
         /// Clarabel's gap and feasibility tolerance for the SQP's subproblems.
         qp_tolerance: f64 = 1e-6, (1e-10 <= x <= 1e-3);
         /// Footprint clearance constraints: every prop disc keeps prop radius +

@@ -165,6 +165,8 @@ pub struct Planner {
     brake_decel_max_mps2: f64,
     brake_reaction_s: f64,
     budget_s: f64,
+    /// Interior-point iterations a cycle may spend (`mpc.cycle_qp_iterations`; u32::MAX: none).
+    qp_budget: u32,
     path: Option<(Vec<[f64; 3]>, Path)>,
     failed_qp: Option<QpData>,
     prm: VehicleParams,
@@ -228,6 +230,11 @@ impl Planner {
             brake_decel_max_mps2: cfg.safety.brake_decel_max_mps2,
             brake_reaction_s: cfg.safety.brake_reaction_s,
             budget_s: m.time_budget_ms / 1000.0,
+            qp_budget: if m.cycle_qp_iterations == 0 {
+                u32::MAX
+            } else {
+                m.cycle_qp_iterations
+            },
             path: None,
             failed_qp: None,
             prm,
@@ -308,6 +315,7 @@ impl Planner {
             clock: input.clock,
             at_s: deadline,
             warm,
+            qp_iterations: self.qp_budget,
         };
         let mut rep = self.sqp.solve(
             &mut self.ocp,
@@ -318,7 +326,8 @@ impl Planner {
             deadline,
         );
         let stalled = Escape::stalled(path, &input.state, &self.x, &self.stage_refs);
-        if stalled && rep.acceptable && self.escape.is_some() {
+        if stalled && rep.acceptable && self.escape.is_some() && rep.qp_iterations < self.qp_budget
+        {
             rep = self.second_start(&input.state, deadline, rep);
         }
         let finite = self
@@ -410,6 +419,7 @@ impl Planner {
         // A second start is a warm solve (one cap) from the shifted plan.
         let stop = Deadline {
             warm: true,
+            qp_iterations: deadline.qp_iterations.saturating_sub(nominal.qp_iterations),
             ..deadline
         };
         let second = self.sqp.solve(

@@ -27,8 +27,13 @@ const NZ: usize = NX + NU;
 /// The state components a clearance row's gradient touches, in [`Row::grad`]'s order.
 const CLEARANCE_STATES: [usize; 4] = [ix::PN, ix::PE, ix::YAW, ix::ALPHA];
 
-/// The right-hand side of a clearance row with no segment: never binding.
-const INACTIVE_ROW_M: f64 = 100.0;
+/// The right-hand side of a clearance row with no segment. Its coefficients are all zero, so
+/// it never binds whatever the value; what the value does set is where the interior-point
+/// method starts (Clarabel's initial point is a least-squares fit to b, shifted into the cone
+/// by one common amount), so it is the scale of a live row: segments are looked for within
+/// about a metre. Measured on the two tests/data problems (slack bound scaled, below): 100 m
+/// here cost 6 of 38 interior-point iterations.
+const INACTIVE_ROW_M: f64 = 1.0;
 
 /// Why a QP gave no usable step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -48,6 +53,10 @@ pub enum QpError {
     /// Clarabel panicked; the solver is rebuilt for the next QP.
     #[error("Clarabel panicked")]
     Panicked,
+    /// The cycle's interior-point budget ran out before this QP was solved (see
+    /// [`Qp::set_iteration_limit`]); not a failure of the QP.
+    #[error("the cycle's interior-point budget ran out inside a QP")]
+    Budget,
 }
 
 /// The QP's size: horizon, and clearance rows per stage (0: none, and no slacks).
@@ -78,6 +87,10 @@ struct Layout {
     b_pos: Vec<Vec<usize>>,
     /// Per stage k = 1 … N and row: positions of the four gradient entries.
     clr_pos: Vec<Vec<[usize; 4]>>,
+    /// Per stage k = 1 … N and row: position of the slack's entry.
+    clr_slack_pos: Vec<Vec<usize>>,
+    /// Per stage k = 1 … N: position of the slack's entry in its row σ_k ≥ 0.
+    slack_bound_pos: Vec<usize>,
 }
 
 /// The QP with its solver; built once per horizon length.
@@ -92,6 +105,8 @@ pub struct Qp {
     pub b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
+    /// Clarabel's own iteration cap per QP (`mpc.qp_max_iterations`).
+    max_iter: u32,
     solver: Option<DefaultSolver<f64>>,
     /// Primal part of the last solution: the step Δz, then the slacks.
     pub step: Vec<f64>,
@@ -169,6 +184,8 @@ impl Qp {
             pat_a,
             pat_b,
             clr_pos: vec![vec![[0; 4]; shape.clearance_rows]; n],
+            clr_slack_pos: vec![vec![0; shape.clearance_rows]; n],
+            slack_bound_pos: vec![0; if shape.clearance_rows > 0 { n } else { 0 }],
         };
         let a = build_a(&mut lay, bounds);
         let mut qp = Self {
@@ -182,6 +199,7 @@ impl Qp {
                 SupportedConeT::NonnegativeConeT(m_in),
             ],
             settings: settings(qp_max_iter, tol),
+            max_iter: qp_max_iter,
             solver: None,
             step: vec![0.0; nvar],
             duals: vec![0.0; m_eq + m_in],
@@ -278,14 +296,26 @@ impl Qp {
         let row0 = self.lay.clr_row0 + (k - 1) * per;
         for (r, row) in rows.iter().enumerate().take(per) {
             let pos = self.lay.clr_pos[k - 1][r];
-            let (g, v) = row.map_or(([0.0; 4], INACTIVE_ROW_M), |w| (w.grad, w.value));
+            // A row with no segment has no coefficient at all, its slack's included: with the
+            // slack in it, σ_k's start was pulled to −b_row (see INACTIVE_ROW_M).
+            let (g, v, slack) =
+                row.map_or(([0.0; 4], INACTIVE_ROW_M, 0.0), |w| (w.grad, w.value, -1.0));
             for (p, gi) in pos.iter().zip(g) {
                 self.a.nzval[*p] = -gi;
             }
+            self.a.nzval[self.lay.clr_slack_pos[k - 1][r]] = slack;
             self.b[row0 + r] = v;
         }
         let col = self.slack_col(k);
         self.q[col] = penalty;
+        // σ_k ≥ 0 is written as −ρ_s σ_k + s = 0, the same constraint, scaled so that its
+        // multiplier (ρ_s − the stage's clearance multipliers, divided by the scale) is of
+        // order one like the others'. Unscaled, Clarabel's least-squares start (ρ_s on σ_k's
+        // cost against unit weights on its rows) put every σ_k far below zero, a first
+        // iterate costing −7·10⁶ where the solution costs 62, and about ten iterations went
+        // to recovering from it: measured on the tests/data window and pillars problems, 19
+        // interior-point iterations per QP unscaled, 10-11 scaled, the same plans.
+        self.a.nzval[self.lay.slack_bound_pos[k - 1]] = -penalty.max(1.0);
         self.p.nzval[self.lay.p_diag[col]] = levenberg.max(1e-8);
     }
 
@@ -308,6 +338,23 @@ impl Qp {
                 self.b[row] = hi - xk[i];
                 self.b[row + 1] = xk[i] - lo;
                 row += 2;
+            }
+        }
+    }
+
+    /// Lets the next QPs spend at most `limit` interior-point iterations (never more than
+    /// `mpc.qp_max_iterations`): what is left of the cycle's budget. A QP stopped by this
+    /// limit rather than by its own cap ends in [`QpError::Budget`].
+    pub fn set_iteration_limit(&mut self, limit: u32) {
+        let limit = limit.clamp(1, self.max_iter);
+        if limit == self.settings.max_iter {
+            return;
+        }
+        self.settings.max_iter = limit;
+        if let Some(s) = self.solver.as_mut() {
+            if s.update_settings(self.settings.clone()).is_err() {
+                // A refused update (it cannot be: only the cap changed) rebuilds the solver.
+                self.solver = None;
             }
         }
     }
@@ -374,6 +421,9 @@ impl Qp {
                 self.step.copy_from_slice(&sol.x);
                 self.duals.copy_from_slice(&sol.z);
                 Ok(())
+            }
+            SolverStatus::MaxIterations if self.settings.max_iter < self.max_iter => {
+                Err(QpError::Budget)
             }
             other => Err(QpError::Status(format!("{other:?}"))),
         }
@@ -518,9 +568,9 @@ fn build_a(lay: &mut Layout, bounds: &Bounds) -> CscMatrix<f64> {
         let slack_bounds = lay.clr_row0 + n * per;
         for k in 1..=n {
             for r in 0..per {
-                push(lay.clr_row0 + (k - 1) * per + r, -1.0);
+                lay.clr_slack_pos[k - 1][r] = push(lay.clr_row0 + (k - 1) * per + r, -1.0);
             }
-            push(slack_bounds + k - 1, -1.0);
+            lay.slack_bound_pos[k - 1] = push(slack_bounds + k - 1, -1.0);
             push(usize::MAX, 0.0);
         }
     }

@@ -40,6 +40,10 @@ pub struct Deadline<'a> {
     pub at_s: f64,
     /// The solve starts from the previous plan: the warm iteration cap applies.
     pub warm: bool,
+    /// Interior-point iterations the solve may spend over all its QPs (`u32::MAX`: no
+    /// limit): the deterministic budget of `mpc.cycle_qp_iterations`, each iteration one KKT
+    /// factorization.
+    pub qp_iterations: u32,
 }
 
 /// Tunables of the SQP loop.
@@ -84,7 +88,8 @@ pub enum SqpStatus {
     Settled,
     /// The iteration cap, or no step length giving descent, stopped the loop first.
     MaxIterations,
-    /// The wall-clock budget stopped the loop.
+    /// A budget stopped the loop: the wall clock's, or the cycle's interior-point iterations
+    /// (then before a QP that would not fit, or inside one, whose step is not taken).
     TimeBudget,
     /// A QP failed; the iterate is the last one before it.
     QpFailed(QpError),
@@ -242,6 +247,7 @@ impl Sqp {
         }
         .max(1);
         let mut last_iter_s: f64 = 0.0;
+        let mut last_qp_iterations = 0;
         // Each solve starts from the configured damping and a fresh penalty: the last cycle's
         // multipliers say nothing about this problem's scale.
         self.lm = self.settings.levenberg;
@@ -267,15 +273,25 @@ impl Sqp {
             if iterations >= max_iter {
                 break SqpStatus::MaxIterations;
             }
-            if iterations > 0 && t1 + last_iter_s > deadline_s {
+            // No iteration starts that, at the last one's pace (on the clock, or in
+            // interior-point iterations), would end past its budget.
+            let qp_left = deadline.qp_iterations.saturating_sub(qp_iterations);
+            if iterations > 0 && (t1 + last_iter_s > deadline_s || last_qp_iterations > qp_left) {
                 break SqpStatus::TimeBudget;
             }
+            if qp_left == 0 {
+                break SqpStatus::TimeBudget;
+            }
+            self.qp.set_iteration_limit(qp_left);
             let r = self.qp.solve();
             let t2 = clock.now_s();
             times.qp_s += t2 - t1;
             qp_iterations += self.qp.iterations;
-            if let Err(e) = r {
-                break SqpStatus::QpFailed(e);
+            last_qp_iterations = self.qp.iterations;
+            match r {
+                Ok(()) => {}
+                Err(QpError::Budget) => break SqpStatus::TimeBudget,
+                Err(e) => break SqpStatus::QpFailed(e),
             }
             have_duals = true;
             iterations += 1;

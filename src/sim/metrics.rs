@@ -113,6 +113,11 @@ pub struct PlannerStats {
     pub solve_ms_max: f64,
     /// Mean SQP iterations per cycle.
     pub sqp_iterations_mean: f64,
+    /// Mean interior-point iterations per cycle, over all of its QPs: the deterministic
+    /// measure of a cycle's work (each costs one KKT factorization).
+    pub qp_iterations_mean: f64,
+    /// The most interior-point iterations of any cycle.
+    pub qp_iterations_max: u32,
     /// Cycles without a usable new plan.
     pub failures: usize,
     /// Cycles over the 100 ms period.

@@ -69,6 +69,8 @@ pub(crate) struct Stats<'w> {
     prm: VehicleParams,
     solve_ms: Vec<f64>,
     iterations: usize,
+    qp_iterations: u64,
+    qp_iterations_max: u32,
     failures: usize,
     misses: usize,
     dev_sum: f64,
@@ -91,6 +93,8 @@ impl<'w> Stats<'w> {
             prm: prm.clone(),
             solve_ms: Vec::new(),
             iterations: 0,
+            qp_iterations: 0,
+            qp_iterations_max: 0,
             failures: 0,
             guard_s: 0.0,
             misses: 0,
@@ -156,6 +160,8 @@ impl<'w> Stats<'w> {
             Ok(o) => {
                 self.solve_ms.push(o.timings.total_ms);
                 self.iterations += o.iterations;
+                self.qp_iterations += u64::from(o.qp_iterations);
+                self.qp_iterations_max = self.qp_iterations_max.max(o.qp_iterations);
                 if !o.status.is_success() {
                     self.failures += 1;
                 }
@@ -355,6 +361,12 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
             } else {
                 0.0
             },
+            qp_iterations_mean: if cycles > 0 {
+                st.qp_iterations as f64 / cycles as f64
+            } else {
+                0.0
+            },
+            qp_iterations_max: st.qp_iterations_max,
             failures: st.failures,
             deadline_misses: st.misses,
         },
