@@ -170,6 +170,18 @@ fn lidar_on(link: &PathBuf) -> PtyEmulator {
     emu
 }
 
+/// The LiDAR counts of a status line, `lidar N ok / M rejected / S sessions`: (N, S).
+fn lidar_counts(line: &str) -> Option<(u64, u64)> {
+    let rest = &line[line.find("  lidar ")? + 8..];
+    let words: Vec<&str> = rest.split_whitespace().collect();
+    match words.as_slice() {
+        [ok, "ok", "/", _, "rejected", "/", sessions, "sessions", ..] => {
+            Some((ok.parse().ok()?, sessions.parse().ok()?))
+        }
+        _ => None,
+    }
+}
+
 #[test]
 fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
     let dir = std::env::temp_dir().join(format!("morphoplan-run-{}", std::process::id()));
@@ -227,6 +239,11 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         }
         if line.contains("planning from where the vehicle is") && held_at.is_some() && !resumed {
             resumed = true;
+        }
+        // Stop once a status line counts the second LiDAR session (the re-plugged device)
+        // with revolutions delivered: the counts the daemon reads from its LiDAR thread.
+        let counted = lidar_counts(&line).is_some_and(|(ok, sessions)| ok > 0 && sessions >= 2);
+        if resumed && counted && stop_sent.is_none() {
             let ok = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
             assert!(ok.success());
             stop_sent = Some(Instant::now());
@@ -271,6 +288,10 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         held - unplugged
     );
     assert!(resumed, "never resumed after the LiDAR came back");
+    assert!(
+        stop_sent.is_some(),
+        "no status line counted two LiDAR sessions with revolutions:\n{log}"
+    );
     assert_eq!(
         s.main_mode,
         codec::PX4_MAIN_MODE_AUTO,
