@@ -13,6 +13,7 @@ use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
 use morphoplan::lidar::emulator::pty::PtyEmulator;
 use morphoplan::lidar::emulator::EmulatorConfig;
+use morphoplan::lidar::rplidar::Request;
 use morphoplan::link::codec::{self, Framer};
 use morphoplan::link::stream::StreamDecoder;
 use morphoplan::model::hover_state;
@@ -254,7 +255,14 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
     stop.store(true, Ordering::Relaxed);
     server.join().unwrap();
     drop(slave);
-    drop(emu);
+    // What the re-plugged device was last told, after the daemon exited: its scan stopped
+    // and its motor off (the LiDAR thread was told to stop and closed its session).
+    let requests = emu
+        .take()
+        .expect("the LiDAR is plugged in")
+        .stop()
+        .expect("emulator");
+    let tail: Vec<_> = requests.iter().rev().take(2).rev().cloned().collect();
     let _ = std::fs::remove_dir_all(&dir);
     let text = String::from_utf8_lossy(&out.stdout);
     eprintln!("{log}\n{text}");
@@ -298,6 +306,11 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         "released to AUTO.LOITER on exit"
     );
     assert!(text.contains("scan-to-setpoint p50"), "{text}");
+    assert_eq!(
+        tail,
+        [Request::Stop, Request::SetMotorPwm { pwm: 0 }],
+        "the daemon left the LiDAR scanning: {requests:?}"
+    );
 }
 
 #[test]
