@@ -223,6 +223,7 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
     let mut log = String::new();
     let (mut unplugged_at, mut held_at, mut stop_sent) = (None, None, None);
     let mut resumed = false;
+    let mut silence_warnings = Vec::new();
     for line in BufReader::new(child.stderr.take().unwrap()).lines() {
         let line = line.unwrap();
         log.push_str(&line);
@@ -236,6 +237,10 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         }
         if line.contains("HOLD (LiDAR scan stale)") && held_at.is_none() {
             held_at = Some(t);
+        }
+        // Plugged in again once the LiDAR thread has warned of the silence (after 1 s).
+        if line.contains("holding until it is back") && held_at.is_some() && emu.is_none() {
+            silence_warnings.push(line.clone());
             emu = Some(lidar_on(&lidar_path));
         }
         if line.contains("planning from where the vehicle is") && held_at.is_some() && !resumed {
@@ -296,6 +301,21 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         held - unplugged
     );
     assert!(resumed, "never resumed after the LiDAR came back");
+    // The silence was warned of once, after a second of it, and its end was logged.
+    let unplugged_log = &log[at("HOLD (LiDAR scan stale)")..];
+    assert_eq!(
+        unplugged_log.matches("holding until it is back").count(),
+        1,
+        "{unplugged_log}"
+    );
+    let warned_s: f64 = silence_warnings[0]
+        .split("no revolution for ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the silence's length");
+    assert!(warned_s >= 1.0, "{}", silence_warnings[0]);
+    assert!(at("no revolution for") < at("revolutions again"));
     assert!(
         stop_sent.is_some(),
         "no status line counted two LiDAR sessions with revolutions:\n{log}"
