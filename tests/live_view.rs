@@ -151,7 +151,15 @@ fn the_live_server_answers_a_foxglove_client_with_the_advertised_channels() {
         line(&out, "subprotocol,"),
         "subprotocol,foxglove.websocket.v1"
     );
-    assert_eq!(line(&out, "server,"), "server,morphoplan,");
+    // No capabilities; a session id (the start time in ms) so a client can tell two runs apart.
+    let server = line(&out, "server,");
+    let session = server
+        .strip_prefix("server,morphoplan,,")
+        .unwrap_or_else(|| panic!("{server}"));
+    assert!(
+        !session.is_empty() && session.chars().all(|c| c.is_ascii_digit()),
+        "session id {session:?}"
+    );
     // Every channel, with its id, encodings and schema; a JSON schema's title is its name.
     let channels: Vec<&str> = out.lines().filter(|l| l.starts_with("channel,")).collect();
     assert_eq!(channels.len(), LiveChannel::COUNT, "{out}");

@@ -9,7 +9,7 @@ topic has had a message (or, with `--seconds`, for that long or until the server
 It prints
 
     subprotocol,NAME
-    server,NAME,CAPABILITIES
+    server,NAME,CAPABILITIES,SESSION_ID
     channel,ID,TOPIC,ENCODING,SCHEMA_NAME,SCHEMA_ENCODING,SCHEMA_TITLE   (one per channel)
     status,LEVEL,MESSAGE                                                (with --garbage)
     message,TOPIC,COUNT,FIRST_LOG_TIME_NS,SUMMARY                       (one per topic seen)
@@ -106,7 +106,7 @@ def main():
         info = recv_json(ws, deadline)
         if info.get("op") != "serverInfo":
             fail(f"first message is not serverInfo: {info}")
-        print(f"server,{info['name']},{' '.join(info['capabilities'])}")
+        print(f"server,{info['name']},{' '.join(info['capabilities'])},{info.get('sessionId', '')}")
         adv = recv_json(ws, deadline)
         if adv.get("op") != "advertise":
             fail(f"second message is not advertise: {adv}")
