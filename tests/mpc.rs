@@ -569,6 +569,47 @@ fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
 }
 
 #[test]
+fn a_second_start_is_a_warm_solve_on_what_is_left_of_the_cycle_budget() {
+    // GIVEN the stalled cycle of the second-start test, and a budget that the first start
+    // fits in with 5 interior-point iterations to spare
+    let wall = |a: [f64; 2], b: [f64; 2], cluster| Segment {
+        start_m: a,
+        end_m: b,
+        cluster,
+    };
+    let segs = [
+        wall([1.0, -3.0], [1.0, 0.3], 0),
+        wall([1.0, 0.8], [1.0, 3.0], 1),
+    ];
+    let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
+    let x0 = hover_state([0.4, 0.0, -1.2], 0.0);
+    let mut cfg = config(25);
+    cfg.mpc.stall_escape = false;
+    let first = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    cfg.mpc.stall_escape = true;
+    cfg.mpc.cycle_qp_iterations = first.qp_iterations + 5;
+    let out = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    // THEN the second start ran on what was left, and the cycle never spent more than its budget
+    assert!(out.iterations >= first.iterations, "{}", out.iterations);
+    assert!(
+        out.qp_iterations > first.qp_iterations && out.qp_iterations <= first.qp_iterations + 5,
+        "{} of {} + 5",
+        out.qp_iterations,
+        first.qp_iterations
+    );
+    // AND with nothing left there is no second start
+    cfg.mpc.cycle_qp_iterations = first.qp_iterations;
+    let spent = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert_eq!(spent.qp_iterations, first.qp_iterations);
+    assert_eq!(spent.iterations, first.iterations);
+    // AND a second start is a warm solve: its cap is the warm one (1 here), not the cold one
+    cfg.mpc.cycle_qp_iterations = 0;
+    cfg.mpc.warm_sqp_iterations = 1;
+    let capped = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    assert_eq!(capped.iterations, first.iterations + 1);
+}
+
+#[test]
 fn a_new_reference_is_planned_from_the_next_cycle() {
     // GIVEN a planner that has planned towards a goal 3 m north
     let x0 = hover_state([0.0, 0.0, -1.2], 0.0);
