@@ -598,6 +598,30 @@ fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
 }
 
 #[test]
+fn a_pitched_vehicle_s_braking_plan_carries_its_tilt_north_as_a_rolled_one_s_east() {
+    // GIVEN the rolled vehicle of the test above turned a quarter: at 0.6 m/s north, pitched
+    // nose down so its thrust accelerates it north at 2.2 m/s²
+    let g = Config::default().vehicle.gravity_mps2;
+    let (v0, a0, tau) = (0.6, 2.2, 0.3);
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[ix::VN] = v0;
+    x0[ix::PITCH] = -(a0 / g).atan();
+    let out = braking_plan_from(x0, tau);
+    // THEN it stops where the rolled one did, north instead of east (the tilt term is
+    // −g z_n / z_d, exactly g tan θ)
+    let v_tau = v0 - DECEL_MPS2 * tau + a0 * tau / 2.0;
+    let p_tau = v0 * tau - 0.5 * DECEL_MPS2 * tau * tau + a0 * tau * tau / 3.0;
+    let stop = p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2);
+    let last = out.plan.x.last().expect("nodes");
+    assert!(
+        (last[ix::PN] - stop).abs() < 1e-4,
+        "{} vs {stop}",
+        last[ix::PN]
+    );
+    assert!(last[ix::VN].abs() < 1e-9 && last[ix::PE].abs() < 1e-12);
+}
+
+#[test]
 fn the_braking_plan_brakes_harder_where_braking_gently_would_run_into_a_wall() {
     // GIVEN a folded vehicle at 1 m/s north, its front prop discs 0.35 m (plus the margin)
     // short of a wall across its way, and a solve that fails: no previous plan, so it brakes.
