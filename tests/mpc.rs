@@ -441,7 +441,18 @@ fn a_settled_solve_flies_the_same_as_a_converged_one() {
         cfg.mpc.settle_tol = 1e-3;
         let settled = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
         assert!(full.status.is_success() && settled.status.is_success());
+        // The settling rule is what ended the cycle, on the window one iteration before the
+        // KKT tolerances would have (3 against 4; on the pillars both end at the third)
+        assert_eq!(settled.status, PlanStatus::Settled, "{name}");
         assert!(settled.iterations <= full.iterations);
+        if name == "window_problem.json" {
+            assert!(
+                settled.iterations < full.iterations,
+                "{} vs {}",
+                settled.iterations,
+                full.iterations
+            );
+        }
         // THEN the nodes flown before the next cycle (one stage plus the 0.35 s lead, and the
         // node after: 0 … 6) agree within 2 mm and 2 mrad
         for k in 0..=6 {
