@@ -535,10 +535,9 @@ fn reset_forgets_the_push() {
     assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
 }
 
-#[test]
-fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
-    // GIVEN the vehicle at rest 0.6 m before a wall across its straight reference, the wall's
-    // gap 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled)
+/// The vehicle at rest 0.6 m before a wall across its straight reference, the wall's gap
+/// 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled).
+fn stalled_before_a_wall() -> ([Segment; 2], [[f64; 3]; 2], State) {
     let wall = |a: [f64; 2], b: [f64; 2], cluster| Segment {
         start_m: a,
         end_m: b,
@@ -549,7 +548,14 @@ fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
         wall([1.0, 0.8], [1.0, 3.0], 1),
     ];
     let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
-    let x0 = hover_state([0.4, 0.0, -1.2], 0.0);
+    (segs, wps, hover_state([0.4, 0.0, -1.2], 0.0))
+}
+
+#[test]
+fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
+    // GIVEN the vehicle at rest 0.6 m before a wall across its straight reference, the wall's
+    // gap 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled)
+    let (segs, wps, x0) = stalled_before_a_wall();
     let mut cfg = config(25);
     cfg.mpc.stall_escape = false;
     let off = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
@@ -583,17 +589,7 @@ fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
 fn a_second_start_is_a_warm_solve_on_what_is_left_of_the_cycle_budget() {
     // GIVEN the stalled cycle of the second-start test, and a budget that the first start
     // fits in with 5 interior-point iterations to spare
-    let wall = |a: [f64; 2], b: [f64; 2], cluster| Segment {
-        start_m: a,
-        end_m: b,
-        cluster,
-    };
-    let segs = [
-        wall([1.0, -3.0], [1.0, 0.3], 0),
-        wall([1.0, 0.8], [1.0, 3.0], 1),
-    ];
-    let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
-    let x0 = hover_state([0.4, 0.0, -1.2], 0.0);
+    let (segs, wps, x0) = stalled_before_a_wall();
     let mut cfg = config(25);
     cfg.mpc.stall_escape = false;
     let first = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);

@@ -559,6 +559,16 @@ fn braking_plan_from(x0: State, reaction_s: f64) -> PlannerOutput {
     out
 }
 
+/// One dimension of the braking plan: the tilt term a₀(1 − t/τ) and −a_b against the
+/// velocity from v₀. It gains speed until the tilt has faded, then brakes to a stop: at τ,
+/// v = v₀ − a_b τ + a₀ τ/2 and p = v₀ τ − a_b τ²/2 + a₀ τ²/3, then v²/(2 a_b) more.
+/// Returns (v at τ, the stopping distance).
+fn tilt_braking(v0: f64, a0: f64, tau: f64) -> (f64, f64) {
+    let v_tau = v0 - DECEL_MPS2 * tau + a0 * tau / 2.0;
+    let p_tau = v0 * tau - 0.5 * DECEL_MPS2 * tau * tau + a0 * tau * tau / 3.0;
+    (v_tau, p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2))
+}
+
 #[test]
 fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
     // GIVEN a vehicle at 0.6 m/s east, rolled so its thrust accelerates it east at 2.2 m/s²
@@ -570,12 +580,8 @@ fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
     x0[ix::ROLL] = (a0 / g).atan();
     // WHEN it brakes with a reaction time of 0.3 s
     let out = braking_plan_from(x0, tau);
-    // THEN (one dimension: the tilt term a₀(1 − t/τ) and −a_b against the velocity) it gains
-    // speed until the tilt has faded, then brakes to a stop: at τ,
-    // v = v₀ − a_b τ + a₀ τ/2 and p = v₀ τ − a_b τ²/2 + a₀ τ²/3, then v²/(2 a_b) more
-    let v_tau = v0 - DECEL_MPS2 * tau + a0 * tau / 2.0;
-    let p_tau = v0 * tau - 0.5 * DECEL_MPS2 * tau * tau + a0 * tau * tau / 3.0;
-    let stop = p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2);
+    // THEN it gains speed until the tilt has faded, then brakes to a stop (`tilt_braking`)
+    let (v_tau, stop) = tilt_braking(v0, a0, tau);
     let last = out.plan.x.last().expect("nodes");
     assert!(
         (last[ix::PE] - stop).abs() < 1e-4,
@@ -609,9 +615,7 @@ fn a_pitched_vehicle_s_braking_plan_carries_its_tilt_north_as_a_rolled_one_s_eas
     let out = braking_plan_from(x0, tau);
     // THEN it stops where the rolled one did, north instead of east (the tilt term is
     // −g z_n / z_d, exactly g tan θ)
-    let v_tau = v0 - DECEL_MPS2 * tau + a0 * tau / 2.0;
-    let p_tau = v0 * tau - 0.5 * DECEL_MPS2 * tau * tau + a0 * tau * tau / 3.0;
-    let stop = p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2);
+    let (_, stop) = tilt_braking(v0, a0, tau);
     let last = out.plan.x.last().expect("nodes");
     assert!(
         (last[ix::PN] - stop).abs() < 1e-4,
