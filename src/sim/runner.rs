@@ -332,6 +332,13 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
     let (reached, min_clear, max_alpha) = (st.reached, st.min_clear, st.max_alpha);
     let collided = min_clear <= 0.0;
     let cycles = st.solve_ms.len();
+    let per_cycle = |total: f64| {
+        if cycles > 0 {
+            total / cycles as f64
+        } else {
+            0.0
+        }
+    };
     let mut m = Metrics {
         scenario: world.name.clone(),
         crf: cfg.cost.crf,
@@ -356,16 +363,8 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
             solve_ms_p50: metrics::percentile(&st.solve_ms, 50.0),
             solve_ms_p99: metrics::percentile(&st.solve_ms, 99.0),
             solve_ms_max: metrics::percentile(&st.solve_ms, 100.0),
-            sqp_iterations_mean: if cycles > 0 {
-                st.iterations as f64 / cycles as f64
-            } else {
-                0.0
-            },
-            qp_iterations_mean: if cycles > 0 {
-                st.qp_iterations as f64 / cycles as f64
-            } else {
-                0.0
-            },
+            sqp_iterations_mean: per_cycle(st.iterations as f64),
+            qp_iterations_mean: per_cycle(st.qp_iterations as f64),
             qp_iterations_max: st.qp_iterations_max,
             failures: st.failures,
             deadline_misses: st.misses,
