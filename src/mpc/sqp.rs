@@ -29,6 +29,19 @@ const LINE_SEARCH_TRIES: usize = 8;
 /// The largest Levenberg–Marquardt damping the adaptation reaches.
 const MAX_DAMPING: f64 = 10.0;
 
+/// Levenberg–Marquardt adaptation, a trust region in effect: after a full step the damping
+/// `lm` relaxes fourfold towards the configured `levenberg`; after a shortened or rejected
+/// step (`step` below 1 or None) the QP's quadratic model overreached, so the next QP is
+/// damped eight times harder (from at least 1e-8, at most `MAX_DAMPING`). Measured in closed
+/// loop: with a fixed 1e-4, full steps on a poor warm start raised the merit 15-fold and the
+/// line search crawled at step 1/32 for 20 iterations.
+fn next_damping(lm: f64, levenberg: f64, step: Option<f64>) -> f64 {
+    match step {
+        Some(a) if a >= 1.0 => (lm * 0.25).max(levenberg),
+        _ => (lm.max(levenberg.max(1e-8)) * 8.0).min(MAX_DAMPING),
+    }
+}
+
 /// When the SQP must stop: `at_s` on `clock`, or at the iteration cap of a warm solve (from
 /// the previous plan) or of a cold one.
 #[derive(Clone, Copy)]
@@ -296,7 +309,7 @@ impl Sqp {
             have_duals = true;
             iterations += 1;
             let step = self.line_search(ocp, x0, refs, x, u);
-            self.adapt_damping(step);
+            self.lm = next_damping(self.lm, self.settings.levenberg, step);
             let t3 = clock.now_s();
             times.line_search_s += t3 - t2;
             last_iter_s = t3 - t0;
@@ -349,19 +362,6 @@ impl Sqp {
         let clear_gap = ocp.clearance_violation(x) - self.qp.slack_sum();
         feas <= self.settings.acceptable_feasibility_tol
             && clear_gap <= self.settings.feasibility_tol
-    }
-
-    /// Levenberg–Marquardt adaptation, a trust region in effect: a full step relaxes the
-    /// damping towards the configured value; a shortened or rejected step means the QP's
-    /// quadratic model overreached, so the next QP is damped harder. Measured in closed loop:
-    /// with a fixed 1e-4, full steps on a poor warm start raised the merit 15-fold and the line
-    /// search crawled at step 1/32 for 20 iterations.
-    fn adapt_damping(&mut self, step: Option<f64>) {
-        let base = self.settings.levenberg.max(1e-8);
-        self.lm = match step {
-            Some(a) if a >= 1.0 => (self.lm * 0.25).max(self.settings.levenberg),
-            _ => (self.lm.max(base) * 8.0).min(MAX_DAMPING),
-        };
     }
 
     /// Backtracking on the ℓ1 merit along the QP step; returns the accepted step length, or
@@ -417,5 +417,33 @@ impl Sqp {
             let o = u_off(k);
             self.trial_u[k] = std::array::from_fn(|i| uk[i] + alpha * d[o + i]);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_damping_rises_eightfold_after_a_short_step_and_relaxes_fourfold_after_a_full_one() {
+        let base = 1e-4;
+        // A shortened step, then a rejected one: ×8 each time.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+        let lm = next_damping(base, base, Some(0.5));
+        assert!(close(lm, 8e-4), "{lm}");
+        let lm = next_damping(lm, base, None);
+        assert!(close(lm, 6.4e-3), "{lm}");
+        // A full step relaxes it fourfold, never below the configured value.
+        let lm = next_damping(lm, base, Some(1.0));
+        assert!(close(lm, 1.6e-3), "{lm}");
+        assert_eq!(next_damping(2e-4, base, Some(1.0)), base);
+        // Rejections saturate at the cap; a zero configured damping still grows from 1e-8.
+        let mut lm = base;
+        for _ in 0..20 {
+            lm = next_damping(lm, base, None);
+        }
+        assert_eq!(lm, MAX_DAMPING);
+        assert!(close(next_damping(0.0, 0.0, Some(0.25)), 8e-8));
+        assert_eq!(next_damping(0.0, 0.0, Some(1.0)), 0.0);
     }
 }
