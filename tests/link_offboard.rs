@@ -226,6 +226,63 @@ fn after_a_takeover_it_never_asks_again_and_reengaging_plans_from_the_vehicle() 
 }
 
 #[test]
+fn a_takeover_while_the_joint_folds_keeps_its_command_in_the_heading_it_hands_over() {
+    // GIVEN a session flying a folded plan (α = 1.2 rad): the link commands the joint, and
+    // the servo model moves the estimate there at the rate limit
+    let c = cfg(false, false);
+    let (f, rate) = (c.vehicle.yaw_offset_factor, c.vehicle.servo_rate_max_radps);
+    let alpha = 1.2;
+    let mut link = Offboard::new(&c);
+    let mut s = Script::flying();
+    engaged(&mut link, &mut s);
+    let t_offer = s.t;
+    let mut plan = plan_from(s.t, s.position);
+    plan.x
+        .iter_mut()
+        .for_each(|x| x[morphoplan::model::ix::ALPHA] = alpha);
+    assert!(link.offer_plan(&plan));
+    let commanded = |s: &Script| {
+        s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_ACTUATOR))
+            .into_iter()
+            .find(|&t| t >= t_offer)
+    };
+    while commanded(&s).is_none() && s.t < t_offer + 1.0 {
+        s.run(&mut link, DT);
+    }
+    let t_cmd = commanded(&s).expect("the plan's joint is commanded");
+    // WHEN the pilot takes over before the fold is done
+    s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
+    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Following)
+        .expect("Following");
+    let t_follow = s.t - DT - 1e-9; // the last step's poll was the first in Following
+    s.run(&mut link, 0.5);
+    // THEN the following setpoints carry the commanded joint, not the half-way estimate: the
+    // heading in the autopilot's frame is ψ + f·α_cmd with ψ = ψ_ap − f·α_est, so it turns
+    // with the estimate until the fold completes (the estimate's α would hand over ψ_ap and
+    // stop the heading where the half-folded frame points)
+    let mut moving = 0;
+    for (t, p) in s.setpoints_since(t_follow) {
+        let est = (rate * (t - t_cmd)).min(alpha);
+        let want = s.yaw_ap - f * est + f * alpha;
+        assert!(
+            (f64::from(p.yaw) - want).abs() < 1e-5,
+            "t {t:.2}: yaw {} want {want} (estimate {est:.3})",
+            p.yaw
+        );
+        if est < alpha - 0.1 {
+            moving += 1;
+        }
+    }
+    assert!(
+        moving >= 3,
+        "test set-up: {moving} setpoints while the joint moves"
+    );
+    // AND outside the session the joint is no longer commanded
+    let last_cmd = s.times(|m| is_cmd(m, MavCmd::MAV_CMD_DO_SET_ACTUATOR));
+    assert!(last_cmd.iter().all(|&t| t < t_follow), "{last_cmd:?}");
+}
+
+#[test]
 fn on_exit_a_hold_mode_is_asked_for_only_in_offboard() {
     let mut link = Offboard::new(&cfg(false, false));
     let mut s = Script::flying();
