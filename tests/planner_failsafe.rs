@@ -727,3 +727,130 @@ fn a_clock_that_steps_back_starts_a_new_braking_plan_from_the_measured_state() {
     assert!(is_fallback(&out.status), "{:?}", out.status);
     assert_brakes_and_holds(&cfg, &out, &x1);
 }
+
+/// The deepest any node after the first runs into the margin of the wall a–b, m (0: clear).
+fn depth_m(cfg: &Config, x: &[State], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let prm = VehicleParams::from(&cfg.vehicle);
+    x.iter()
+        .skip(1)
+        .map(|xk| cfg.safety.clearance_margin_m - prop_clearance_m(&prm, xk, a, b))
+        .fold(0.0, f64::max)
+}
+
+/// The nodes of a previous plan the link flies before the braking plan would take over: the
+/// settling nodes (a stage and the setpoint lead, rounded up, plus one) and K more cycles'.
+fn previous_plan_reach(cfg: &Config) -> usize {
+    let dt = cfg.mpc.dt_s;
+    ((dt + cfg.link.setpoint_lead_s) / dt).ceil() as usize + 1 + K
+}
+
+/// A wall across the path (north = w, east ±3 m) that the plan `x` first runs into the margin
+/// beyond `acceptable_clearance_violation_m` at node `j`, 4 mm deeper than that there and 4 mm
+/// shallower at every node before.
+fn wall_first_deep_at(cfg: &Config, x: &[State], j: usize) -> ([f64; 2], [f64; 2]) {
+    let acc = cfg.mpc.acceptable_clearance_violation_m;
+    let far = x.iter().map(|xk| xk[ix::PN]).fold(f64::MIN, f64::max) + 1.0;
+    (0..4000)
+        .map(|i| far - 0.0005 * i as f64)
+        .map(|w| ([w, -3.0], [w, 3.0]))
+        .find(|&(a, b)| {
+            depth_m(cfg, &x[..j], a, b) <= acc - 0.004
+                && depth_m(cfg, &x[..=j], a, b) >= acc + 0.004
+        })
+        .expect("test set-up: the plan's nodes are spread enough for a wall between two")
+}
+
+#[test]
+fn a_failure_flies_the_previous_plan_only_while_its_flown_part_is_clear_of_the_new_scan() {
+    let cfg = config();
+    let reach = previous_plan_reach(&cfg);
+    for (j, flies_previous) in [(reach, false), (reach + 1, true)] {
+        // GIVEN good cycles, then a failing one whose scan shows a new wall across the previous
+        // plan, first deeper than acceptable at node j of the plan as shifted
+        let mut p = Planner::new(&cfg);
+        let (prev, t) = good_cycles(&mut p);
+        let t = t + cfg.mpc.dt_s;
+        let x0 = unrecoverable(&prev.plan.x[1], [0.5, -0.3, 0.1]);
+        let (xs, _) = shifted(&cfg, &prev, 1, &x0);
+        let (a, b) = wall_first_deep_at(&cfg, &xs, j);
+        let out = step_among(&mut p, x0, t, &wall_segment(a, b));
+        if flies_previous {
+            // THEN past the reach the wall is the next plans' business: the previous plan flies
+            assert!(is_qp_failed(&out.status), "node {j}: {:?}", out.status);
+            assert_flies_shifted(&cfg, &out, &prev, 1, &x0, t);
+        } else {
+            // THEN within it the previous plan is not flown: the braking plan is
+            assert!(is_fallback(&out.status), "node {j}: {:?}", out.status);
+            let why = fallback_reason(&out.status);
+            assert!(
+                why.starts_with("the previous plan runs into the clearance margin"),
+                "{why}"
+            );
+            assert!(out.plan.x[1][ix::ROLL] == 0.0, "the braking plan is level");
+        }
+    }
+}
+
+#[test]
+fn an_iterate_with_large_defects_is_never_flown_as_the_least_deep_plan() {
+    // GIVEN a folded vehicle at 0.8 m/s north, its front prop discs at the margin of a wall
+    // across its way, braking capped at 0.8 m/s² (0.4 m to stop: the braking plan runs deep
+    // into the margin), and a first cycle whose clock allows one SQP iteration (tick 10 ms,
+    // budget 60 ms), so no plan of this cycle keeps out of the margin
+    let mut cfg = config();
+    cfg.safety.brake_decel_max_mps2 = DECEL_MPS2;
+    cfg.mpc.time_budget_ms = 60.0;
+    let prm = VehicleParams::from(&cfg.vehicle);
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[ix::VN] = 0.8;
+    x0[ix::ALPHA] = FOLDED_RAD;
+    let front = rotors(&prm, &x0)
+        .iter()
+        .map(|r| r[0])
+        .fold(f64::MIN, f64::max);
+    let wall_n = front + prm.prop_radius_m + cfg.safety.clearance_margin_m + 0.001;
+    let (a, b) = ([wall_n, -3.0], [wall_n, 3.0]);
+    let run = |acceptable_defect: f64| {
+        let mut c = cfg.clone();
+        c.mpc.acceptable_feasibility_tol = acceptable_defect;
+        Planner::new(&c)
+            .step(&PlannerInput {
+                state: x0,
+                segments: &wall_segment(a, b),
+                reference: &WAYPOINTS,
+                time_s: 0.0,
+                clock: &FakeClock::new(0.010),
+            })
+            .expect("valid input")
+    };
+    // WHEN any defect is acceptable THEN the one-QP iterate, inside the margin but less deep
+    // than the braking plan, is flown as the least deep
+    let consistent = run(1.0);
+    assert_eq!(consistent.iterations, 1);
+    assert!(
+        matches!(consistent.status, PlanStatus::LeastDeep { .. }),
+        "test set-up: {:?}",
+        consistent.status
+    );
+    // WHEN its defect is above the acceptable one THEN it is not flown, however shallow: the
+    // braking plan is, deeper as it runs
+    let rough = run(0.5 * consistent.feasibility);
+    assert_eq!(
+        rough.feasibility, consistent.feasibility,
+        "the same iterate"
+    );
+    assert!(is_fallback(&rough.status), "{:?}", rough.status);
+    assert!(
+        (rough.plan.x[1][ix::VN] - (0.8 - DECEL_MPS2 * cfg.mpc.dt_s)).abs() < 1e-9,
+        "brakes at {DECEL_MPS2} m/s²: {:?}",
+        rough.plan.x[1]
+    );
+    let (deep, shallow) = (
+        depth_m(&cfg, &rough.plan.x, a, b),
+        depth_m(&cfg, &consistent.plan.x, a, b),
+    );
+    assert!(
+        deep > shallow + 0.01,
+        "braking {deep} m, iterate {shallow} m"
+    );
+}
