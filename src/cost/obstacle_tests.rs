@@ -187,3 +187,190 @@ proptest! {
         prop_assert!((v - e.value).abs() < 1e-12 && (mu - e.mu).abs() < 1e-9);
     }
 }
+
+/// The Hessian of J_o at p by central differences of the exact gradient, symmetrized.
+fn fd_hessian(c: &mut ObstacleCost, p: [f64; 2]) -> [f64; 3] {
+    let h = 1e-5;
+    let g = |c: &mut ObstacleCost, k: usize, s: f64| {
+        let mut q = p;
+        q[k] += s * h;
+        c.eval(q).grad
+    };
+    let (xp, xm, yp, ym) = (g(c, 0, 1.0), g(c, 0, -1.0), g(c, 1, 1.0), g(c, 1, -1.0));
+    let xx = (xp[0] - xm[0]) / (2.0 * h);
+    let yy = (yp[1] - ym[1]) / (2.0 * h);
+    let xy = 0.5 * ((xp[1] - xm[1]) + (yp[0] - ym[0])) / (2.0 * h);
+    [xx, xy, yy]
+}
+
+#[test]
+fn every_hessian_entry_is_the_clipped_finite_difference_of_the_gradient() {
+    // GIVEN points inside the passage (off the centre line, past its ends), beside the corner
+    // of two obstacles and near a lone post, each inside one smooth piece of the cost
+    let corner = [
+        seg([0.0, 0.0], [1.0, 0.0], 0),
+        seg([0.0, 0.5], [0.0, 1.5], 1),
+    ];
+    let post = [seg([0.3, 0.2], [0.3, 0.2], 0)];
+    let cases: [(&[Segment], [f64; 2]); 7] = [
+        (&passage(), [0.2, 0.05]),
+        (&passage(), [-0.4, -0.11]),
+        (&passage(), [1.15, 0.04]),
+        (&corner, [0.4, 0.3]),
+        (&corner, [-0.2, 0.2]),
+        (&post, [0.0, 0.0]),
+        (&post, [0.6, 0.5]),
+    ];
+    let mut clipped = 0;
+    for (segs, p) in cases {
+        let mut c = cost(true, segs);
+        let e = c.eval(p);
+        let fd = fd_hessian(&mut c, p);
+        let want = clip_psd(fd);
+        if want != [[fd[0], fd[1]], [fd[1], fd[2]]] {
+            clipped += 1;
+        }
+        // THEN the handed-over Hessian is that matrix with its negative eigenvalue clipped
+        let scale = 1.0 + fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, j) in [(0, 0), (0, 1), (1, 1)] {
+            assert!(
+                (e.hess_psd[i][j] - want[i][j]).abs() < 1e-5 * scale,
+                "{p:?} [{i}][{j}]: {:?} against {want:?}",
+                e.hess_psd
+            );
+        }
+        assert!(e.value > 0.0, "{p:?}: the cost is live there");
+    }
+    // AND both kinds were checked: convex points and clipped ones
+    assert!(clipped > 0 && clipped < cases.len(), "{clipped} clipped");
+}
+
+#[test]
+fn obstacles_all_on_one_side_cost_what_the_standard_cost_does_with_its_derivatives() {
+    // GIVEN two obstacles east of p (no passage between them and p) and a third far behind
+    let walls = [
+        seg([-1.0, 0.3], [1.0, 0.3], 0),
+        seg([-1.0, 0.6], [1.0, 0.6], 1),
+        seg([-1.0, 0.9], [1.0, 0.9], 2),
+    ];
+    for p in [[0.0, 0.0], [0.5, 0.1], [-0.3, -0.2], [0.9, 0.25]] {
+        let (a, b) = (cost(true, &walls).eval(p), cost(false, &walls).eval(p));
+        // THEN μ = 1 and the reduction factor changes neither the value nor its derivatives
+        assert_eq!(a.mu, 1.0, "{p:?}");
+        let (va, vb) = (
+            [
+                a.value,
+                a.grad[0],
+                a.grad[1],
+                a.hess_psd[0][0],
+                a.hess_psd[0][1],
+                a.hess_psd[1][1],
+            ],
+            [
+                b.value,
+                b.grad[0],
+                b.grad[1],
+                b.hess_psd[0][0],
+                b.hess_psd[0][1],
+                b.hess_psd[1][1],
+            ],
+        );
+        for (x, y) in va.iter().zip(&vb) {
+            assert!(
+                (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                "{p:?}: {va:?} vs {vb:?}"
+            );
+        }
+        assert!(
+            b.value > 0.0 && (a.d_star_m - (0.3 - p[1])).abs() < 1e-12,
+            "{p:?}"
+        );
+    }
+}
+
+/// p turned by θ about the origin, then moved by `shift`.
+fn moved(p: [f64; 2], th: f64, shift: [f64; 2]) -> [f64; 2] {
+    let (s, c) = th.sin_cos();
+    [
+        c * p[0] - s * p[1] + shift[0],
+        s * p[0] + c * p[1] + shift[1],
+    ]
+}
+
+#[test]
+fn the_cost_is_the_same_in_a_turned_and_moved_world_its_derivatives_turned_with_it() {
+    // GIVEN the passage, the corner and a post (axis-aligned, where a wrong component often
+    // cancels), and the same world turned by θ and moved
+    let corner = vec![
+        seg([0.0, 0.0], [1.0, 0.0], 0),
+        seg([0.0, 0.5], [0.0, 1.5], 1),
+        seg([0.3, 0.2], [0.3, 0.2], 2),
+    ];
+    // (none on a piece boundary: at north 0 the corner's floor ends, and rounding in the
+    // turned world may take either side)
+    let points = [
+        [0.2, 0.05],
+        [0.05, 0.08],
+        [-0.4, -0.11],
+        [1.15, 0.04],
+        [0.4, 0.3],
+        [-0.2, 0.7],
+    ];
+    let mut checked = 0;
+    for world in [passage(), corner] {
+        for (th, shift) in [(0.5, [2.0, -1.0]), (2.2, [-0.7, 3.1]), (-1.3, [0.0, 0.4])] {
+            let turned: Vec<Segment> = world
+                .iter()
+                .map(|s| {
+                    seg(
+                        moved(s.start_m, th, shift),
+                        moved(s.end_m, th, shift),
+                        s.cluster,
+                    )
+                })
+                .collect();
+            let (mut c0, mut c1) = (cost(true, &world), cost(true, &turned));
+            for p in points {
+                let (e0, e1) = (c0.eval(p), c1.eval(moved(p, th, shift)));
+                // THEN value, μ and d* agree, and the gradient and Hessian are turned by θ
+                let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * (1.0 + b.abs());
+                assert!(
+                    close(e1.value, e0.value)
+                        && close(e1.mu, e0.mu)
+                        && close(e1.d_star_m, e0.d_star_m),
+                    "θ {th}, {p:?}: {e1:?} vs {e0:?}"
+                );
+                let g = moved(e0.grad, th, [0.0; 2]);
+                assert!(
+                    close(e1.grad[0], g[0]) && close(e1.grad[1], g[1]),
+                    "θ {th}, {p:?}: gradient"
+                );
+                // R H Rᵀ applied to both unit vectors
+                let (s, c) = th.sin_cos();
+                let r = [[c, -s], [s, c]];
+                let h = e0.hess_psd;
+                for i in 0..2 {
+                    for j in 0..2 {
+                        let want: f64 = (0..2)
+                            .flat_map(|k| (0..2).map(move |l| (k, l)))
+                            .map(|(k, l)| r[i][k] * h[k][l] * r[j][l])
+                            .sum();
+                        assert!(
+                            close(e1.hess_psd[i][j], want),
+                            "θ {th}, {p:?}: H[{i}][{j}] {} vs {want}; {:?}",
+                            e1.hess_psd[i][j],
+                            e0.hess_psd
+                        );
+                    }
+                }
+                if e0.value > 1e-6 {
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        checked >= 24,
+        "only {checked} points where the cost is live"
+    );
+}
