@@ -19,9 +19,10 @@ use super::jet::{dot, sub, JVec, Jet};
 use crate::config::CostConfig;
 use crate::perception::Segment;
 
-/// Below these, a pair is degenerate and gives s_i = 1 (never NaN).
+/// Below this |Δ_i|², the two closest points are one and the pair forms no passage (s_i = 1).
+/// It also keeps s_i finite: |A| + |B| ≥ |A − B| = |Δ_i|², so the denominator is at least
+/// this.
 const DEGENERATE_DELTA2: f64 = 1e-12;
-const DEGENERATE_SUM: f64 = 1e-12;
 
 /// Weights of the obstacle cost.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,11 +164,7 @@ impl ObstacleCost {
             }
             let a = (qs[0] - p[0]) * delta[0] + (qs[1] - p[1]) * delta[1];
             let b = (qi[0] - p[0]) * delta[0] + (qi[1] - p[1]) * delta[1];
-            let den = a.abs() + b.abs();
-            if den < DEGENERATE_SUM * delta2.sqrt() {
-                continue;
-            }
-            let s2 = ((a + b) / den).powi(2);
+            let s2 = ((a + b) / (a.abs() + b.abs())).powi(2);
             if s2 < 1.0 && best.is_none_or(|(_, m)| s2 < m) {
                 best = Some((i, s2));
             }

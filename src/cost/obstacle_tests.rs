@@ -374,3 +374,24 @@ fn the_cost_is_the_same_in_a_turned_and_moved_world_its_derivatives_turned_with_
         "only {checked} points where the cost is live"
     );
 }
+
+#[test]
+fn two_obstacles_whose_ends_nearly_touch_form_no_passage() {
+    // GIVEN a corner split between two obstacles (as two clusters of one scan may split it):
+    // a floor to the north-east of the origin and a wall whose end is 1e-7 m north of the
+    // floor's, and p 0.2 m west of the corner, midway across the 1e-7 m gap
+    let walls = [
+        seg([0.0, 0.0], [1.0, 0.0], 0),
+        seg([0.0, 1e-7], [0.0, 1.0], 1),
+    ];
+    let p = [-0.2, 0.5e-7];
+    // THEN the two ends are one point as far as passages go: μ = 1 and the full cost
+    // (taken as a passage, its projections ±5e-15 would give μ = 0 and no cost at all)
+    let e = cost(true, &walls).eval(p);
+    assert_eq!(e.mu, 1.0);
+    let standard = cost(false, &walls).eval(p);
+    assert!(
+        e.value > 0.5 && (e.value - standard.value).abs() < 1e-12,
+        "{e:?}"
+    );
+}
