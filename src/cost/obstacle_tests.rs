@@ -68,6 +68,29 @@ fn mu_grows_off_centre_towards_the_wall() {
 fn no_segments_costs_nothing() {
     let e = cost(true, &[]).eval([0.0, 0.0]);
     assert_eq!((e.value, e.grad, e.mu), (0.0, [0.0; 2], 1.0));
+    assert_eq!((e.hess_psd, e.d_star_m), ([[0.0; 2]; 2], f64::INFINITY));
+    assert_eq!(cost(true, &[]).value([0.0, 0.0]), (0.0, 1.0, f64::INFINITY));
+}
+
+#[test]
+fn a_position_that_is_not_finite_costs_nothing_and_is_nowhere_near() {
+    // GIVEN the passage and positions a broken estimate could hold
+    let mut c = cost(true, &passage());
+    for p in [
+        [f64::NAN, 0.0],
+        [0.0, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::NAN],
+    ] {
+        // THEN no cost, no derivatives, μ = 1 and no distance (never 0 m: that is a contact)
+        let e = c.eval(p);
+        assert_eq!(
+            (e.value, e.grad, e.hess_psd),
+            (0.0, [0.0; 2], [[0.0; 2]; 2]),
+            "{p:?}"
+        );
+        assert_eq!((e.mu, e.d_star_m), (1.0, f64::INFINITY), "{p:?}");
+        assert_eq!(c.value(p), (0.0, 1.0, f64::INFINITY), "{p:?}");
+    }
 }
 
 #[test]
