@@ -122,6 +122,14 @@ fn clip_psd_keeps_psd_and_clips_indefinite() {
     assert!((m[0][0] - 1.0).abs() < 1e-15 && m[1][1].abs() < 1e-15);
     let m = clip_psd([1.0, 2.0, 1.0]); // eigenvalues 3 and −1, eigenvector (1, 1)/√2 for 3
     assert!((m[0][0] - 1.5).abs() < 1e-12 && (m[0][1] - 1.5).abs() < 1e-12);
+    // Any entry that is not finite, the others finite: no curvature rather than NaN.
+    for h in [
+        [f64::NAN, 0.0, 1.0],
+        [1.0, f64::INFINITY, 1.0],
+        [2.0, 0.5, f64::NEG_INFINITY],
+    ] {
+        assert_eq!(clip_psd(h), [[0.0; 2]; 2], "{h:?}");
+    }
 }
 
 fn fd_check(c: &mut ObstacleCost, p: [f64; 2]) {
