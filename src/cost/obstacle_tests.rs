@@ -426,3 +426,56 @@ fn two_obstacles_whose_ends_nearly_touch_form_no_passage() {
         "{e:?}"
     );
 }
+
+#[test]
+fn clip_psd_keeps_the_positive_eigenpair_of_any_symmetric_matrix() {
+    // GIVEN symmetric matrices [[a, b], [b, c]] over a grid, definite, semidefinite and not
+    let vals = [-3.0, -1.0, -0.25, 0.0, 0.5, 2.0];
+    let mut indefinite = 0;
+    for a in vals {
+        for b in vals {
+            for c in vals {
+                let m = clip_psd([a, b, c]);
+                let (tr, det) = (a + c, a * c - b * b);
+                let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
+                let (hi, lo) = (0.5 * tr + disc, 0.5 * tr - disc);
+                let at = |i: usize, j: usize| m[i][j];
+                assert_eq!(at(0, 1), at(1, 0), "{a} {b} {c}: symmetric");
+                let near = |x: f64, y: f64| (x - y).abs() < 1e-12 * (1.0 + y.abs());
+                if lo >= 0.0 {
+                    // THEN a PSD matrix is kept as it is
+                    assert_eq!(m, [[a, b], [b, c]], "{a} {b} {c}");
+                } else if hi <= 0.0 {
+                    // a negative semidefinite one has no curvature left
+                    assert_eq!(m, [[0.0; 2]; 2], "{a} {b} {c}");
+                } else {
+                    // and an indefinite one keeps λ₊ u uᵀ: trace λ₊, rank one, u its eigenvector
+                    indefinite += 1;
+                    assert!(near(at(0, 0) + at(1, 1), hi), "{a} {b} {c}: trace {m:?}");
+                    assert!(
+                        near(at(0, 0) * at(1, 1) - at(0, 1) * at(1, 0), 0.0),
+                        "{a} {b} {c}: rank"
+                    );
+                    // u ∝ (b, λ₊ − a) or, with b = 0, the axis of the positive diagonal entry
+                    let u = if b != 0.0 {
+                        [hi - c, b]
+                    } else if a > c {
+                        [1.0, 0.0]
+                    } else {
+                        [0.0, 1.0]
+                    };
+                    let n = u[0].hypot(u[1]);
+                    let u = [u[0] / n, u[1] / n];
+                    for i in 0..2 {
+                        let mu = at(i, 0) * u[0] + at(i, 1) * u[1];
+                        assert!(
+                            near(mu, hi * u[i]),
+                            "{a} {b} {c}: M u = λ₊ u, row {i}: {m:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(indefinite > 20, "{indefinite} indefinite matrices checked");
+}
