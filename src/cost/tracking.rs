@@ -95,6 +95,31 @@ mod tests {
     }
 
     #[test]
+    fn the_control_weights_are_the_thrust_weight_per_rotor_then_the_joint_torque_weight() {
+        // GIVEN weights unlike each other and unlike any default
+        let w = TrackingWeights {
+            thrust: 0.3,
+            joint_torque: 7e-3,
+            ..TrackingWeights::from(&CostConfig::default())
+        };
+        assert_eq!(w.control(), [0.3, 0.3, 0.3, 0.3, 7e-3]);
+        // AND the defaults are read from the configuration (Table II's 0.9 and 9.5e-5)
+        let d = CostConfig::default();
+        let w = TrackingWeights::from(&d);
+        assert_eq!(
+            w.control(),
+            [
+                d.weight_thrust,
+                d.weight_thrust,
+                d.weight_thrust,
+                d.weight_thrust,
+                d.weight_joint_torque
+            ]
+        );
+        assert_eq!((d.weight_thrust, d.weight_joint_torque), (0.9, 9.5e-5));
+    }
+
+    #[test]
     fn goal_nodes_weigh_both_directions_with_the_goal_weight() {
         // GIVEN the defaults (goal weight 2.0) THEN at the goal W = 2 I whatever the heading
         let w = TrackingWeights::from(&CostConfig::default());
