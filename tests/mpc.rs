@@ -535,9 +535,10 @@ fn reset_forgets_the_push() {
     assert_eq!(out.plan.feedforward_ned_mps2, [0.0; 3]);
 }
 
-/// The vehicle at rest 0.6 m before a wall across its straight reference, the wall's gap
-/// 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled).
-fn stalled_before_a_wall() -> ([Segment; 2], [[f64; 3]; 2], State) {
+/// One fresh planner's first cycle under `cfg`, the vehicle at rest 0.6 m before a wall across
+/// its straight reference, the wall's gap 0.3 … 0.8 m to the right: the plan comes to rest
+/// before the wall (stalled).
+fn plan_stalled_before_a_wall(cfg: &Config) -> PlannerOutput {
     let wall = |a: [f64; 2], b: [f64; 2], cluster| Segment {
         start_m: a,
         end_m: b,
@@ -548,19 +549,19 @@ fn stalled_before_a_wall() -> ([Segment; 2], [[f64; 3]; 2], State) {
         wall([1.0, 0.8], [1.0, 3.0], 1),
     ];
     let wps = [[0.0, 0.0, 1.2], [5.0, 0.0, 1.2]];
-    (segs, wps, hover_state([0.4, 0.0, -1.2], 0.0))
+    let x0 = hover_state([0.4, 0.0, -1.2], 0.0);
+    plan(&mut Planner::new(cfg), x0, &segs, &wps, 0.0)
 }
 
 #[test]
 fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
     // GIVEN the vehicle at rest 0.6 m before a wall across its straight reference, the wall's
     // gap 0.3 … 0.8 m to the right: the plan comes to rest before the wall (stalled)
-    let (segs, wps, x0) = stalled_before_a_wall();
     let mut cfg = config(25);
     cfg.mpc.stall_escape = false;
-    let off = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let off = plan_stalled_before_a_wall(&cfg);
     cfg.mpc.stall_escape = true;
-    let on = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let on = plan_stalled_before_a_wall(&cfg);
     assert!(off.status.is_success() && on.status.is_success());
     // THEN the second start was solved and its work counted with the first's
     assert!(
@@ -589,13 +590,12 @@ fn a_stalled_cycle_tries_a_second_start_and_never_keeps_a_worse_plan() {
 fn a_second_start_is_a_warm_solve_on_what_is_left_of_the_cycle_budget() {
     // GIVEN the stalled cycle of the second-start test, and a budget that the first start
     // fits in with 5 interior-point iterations to spare
-    let (segs, wps, x0) = stalled_before_a_wall();
     let mut cfg = config(25);
     cfg.mpc.stall_escape = false;
-    let first = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let first = plan_stalled_before_a_wall(&cfg);
     cfg.mpc.stall_escape = true;
     cfg.mpc.cycle_qp_iterations = first.qp_iterations + 5;
-    let out = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let out = plan_stalled_before_a_wall(&cfg);
     // THEN the second start ran on what was left, and the cycle never spent more than its budget
     assert!(out.iterations >= first.iterations, "{}", out.iterations);
     assert!(
@@ -606,13 +606,13 @@ fn a_second_start_is_a_warm_solve_on_what_is_left_of_the_cycle_budget() {
     );
     // AND with nothing left there is no second start
     cfg.mpc.cycle_qp_iterations = first.qp_iterations;
-    let spent = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let spent = plan_stalled_before_a_wall(&cfg);
     assert_eq!(spent.qp_iterations, first.qp_iterations);
     assert_eq!(spent.iterations, first.iterations);
     // AND a second start is a warm solve: its cap is the warm one (1 here), not the cold one
     cfg.mpc.cycle_qp_iterations = 0;
     cfg.mpc.warm_sqp_iterations = 1;
-    let capped = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
+    let capped = plan_stalled_before_a_wall(&cfg);
     assert_eq!(capped.iterations, first.iterations + 1);
 }
 

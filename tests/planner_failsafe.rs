@@ -569,26 +569,43 @@ fn tilt_braking(v0: f64, a0: f64, tau: f64) -> (f64, f64) {
     (v_tau, p_tau + v_tau * v_tau / (2.0 * DECEL_MPS2))
 }
 
+/// The tilt tests' vehicle: at V0 m/s along `along` (north or east), tilted about `tilt` (roll
+/// or pitch) by `tilt_rad`, hovering 1.2 m up.
+fn tilted(along: usize, tilt: usize, tilt_rad: f64) -> State {
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    x0[along] = TILT_V0;
+    x0[tilt] = tilt_rad;
+    x0
+}
+
+/// The braking plan's last node stands still at `stop` along `along` and at 0 across it.
+fn assert_stops_at(out: &PlannerOutput, along: usize, across: usize, stop: f64, tol: f64) {
+    let last = out.plan.x.last().expect("nodes");
+    assert!(
+        (last[along] - stop).abs() < tol,
+        "{} vs {stop}",
+        last[along]
+    );
+    assert!(last[ix::VN + along].abs() < 1e-9 && last[across].abs() < 1e-12);
+}
+
+/// The tilt tests' speed (m/s), tilt acceleration (m/s²) and reaction time (s).
+const TILT_V0: f64 = 0.6;
+const TILT_A0: f64 = 2.2;
+const TILT_TAU: f64 = 0.3;
+
 #[test]
 fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
     // GIVEN a vehicle at 0.6 m/s east, rolled so its thrust accelerates it east at 2.2 m/s²
     // (g tan φ), when the braking plan takes over
     let g = Config::default().vehicle.gravity_mps2;
-    let (v0, a0, tau) = (0.6, 2.2, 0.3);
-    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
-    x0[ix::VE] = v0;
-    x0[ix::ROLL] = (a0 / g).atan();
+    let (v0, a0, tau) = (TILT_V0, TILT_A0, TILT_TAU);
+    let x0 = tilted(ix::VE, ix::ROLL, (a0 / g).atan());
     // WHEN it brakes with a reaction time of 0.3 s
     let out = braking_plan_from(x0, tau);
     // THEN it gains speed until the tilt has faded, then brakes to a stop (`tilt_braking`)
     let (v_tau, stop) = tilt_braking(v0, a0, tau);
-    let last = out.plan.x.last().expect("nodes");
-    assert!(
-        (last[ix::PE] - stop).abs() < 1e-4,
-        "{} vs {stop}",
-        last[ix::PE]
-    );
-    assert!(last[ix::VE].abs() < 1e-9 && last[ix::PN].abs() < 1e-12);
+    assert_stops_at(&out, ix::PE, ix::PN, stop, 1e-4);
     let k = (tau / 0.1).round() as usize;
     assert!(
         (out.plan.x[k][ix::VE] - v_tau).abs() < 1e-4,
@@ -597,9 +614,8 @@ fn the_braking_plan_carries_the_tilt_acceleration_through_the_reaction_time() {
     );
     // AND with no reaction time it stops v₀²/(2 a_b) on, 0.2 m short of that
     let out = braking_plan_from(x0, 0.0);
-    let last = out.plan.x.last().expect("nodes");
     let instant = v0 * v0 / (2.0 * DECEL_MPS2);
-    assert!((last[ix::PE] - instant).abs() < 1e-9, "{}", last[ix::PE]);
+    assert_stops_at(&out, ix::PE, ix::PN, instant, 1e-9);
     assert!(stop - instant > 0.2);
 }
 
@@ -608,21 +624,12 @@ fn a_pitched_vehicle_s_braking_plan_carries_its_tilt_north_as_a_rolled_one_s_eas
     // GIVEN the rolled vehicle of the test above turned a quarter: at 0.6 m/s north, pitched
     // nose down so its thrust accelerates it north at 2.2 m/s²
     let g = Config::default().vehicle.gravity_mps2;
-    let (v0, a0, tau) = (0.6, 2.2, 0.3);
-    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
-    x0[ix::VN] = v0;
-    x0[ix::PITCH] = -(a0 / g).atan();
-    let out = braking_plan_from(x0, tau);
+    let x0 = tilted(ix::VN, ix::PITCH, -(TILT_A0 / g).atan());
+    let out = braking_plan_from(x0, TILT_TAU);
     // THEN it stops where the rolled one did, north instead of east (the tilt term is
     // −g z_n / z_d, exactly g tan θ)
-    let (_, stop) = tilt_braking(v0, a0, tau);
-    let last = out.plan.x.last().expect("nodes");
-    assert!(
-        (last[ix::PN] - stop).abs() < 1e-4,
-        "{} vs {stop}",
-        last[ix::PN]
-    );
-    assert!(last[ix::VN].abs() < 1e-9 && last[ix::PE].abs() < 1e-12);
+    let (_, stop) = tilt_braking(TILT_V0, TILT_A0, TILT_TAU);
+    assert_stops_at(&out, ix::PN, ix::PE, stop, 1e-4);
 }
 
 #[test]

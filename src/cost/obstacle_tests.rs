@@ -278,6 +278,10 @@ fn every_hessian_entry_is_the_clipped_finite_difference_of_the_gradient() {
 
 #[test]
 fn obstacles_all_on_one_side_cost_what_the_standard_cost_does_with_its_derivatives() {
+    let flat = |e: &ObstacleEval| {
+        let h = e.hess_psd;
+        [e.value, e.grad[0], e.grad[1], h[0][0], h[0][1], h[1][1]]
+    };
     // GIVEN two obstacles east of p (no passage between them and p) and a third far behind
     let walls = [
         seg([-1.0, 0.3], [1.0, 0.3], 0),
@@ -288,24 +292,7 @@ fn obstacles_all_on_one_side_cost_what_the_standard_cost_does_with_its_derivativ
         let (a, b) = (cost(true, &walls).eval(p), cost(false, &walls).eval(p));
         // THEN μ = 1 and the reduction factor changes neither the value nor its derivatives
         assert_eq!(a.mu, 1.0, "{p:?}");
-        let (va, vb) = (
-            [
-                a.value,
-                a.grad[0],
-                a.grad[1],
-                a.hess_psd[0][0],
-                a.hess_psd[0][1],
-                a.hess_psd[1][1],
-            ],
-            [
-                b.value,
-                b.grad[0],
-                b.grad[1],
-                b.hess_psd[0][0],
-                b.hess_psd[0][1],
-                b.hess_psd[1][1],
-            ],
-        );
+        let (va, vb) = (flat(&a), flat(&b));
         for (x, y) in va.iter().zip(&vb) {
             assert!(
                 (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
