@@ -386,3 +386,185 @@ fn every_message_we_send_decodes_back_with_its_fields() {
         "{seen:?}"
     );
 }
+
+#[test]
+fn an_accepted_request_waits_for_the_heartbeat_to_show_it_and_only_refusals_of_others_are_reported()
+{
+    // GIVEN opted in, the first DO_SET_MODE sent (retried every 0.5 s while unanswered)
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 3.0);
+    let first = s.times(is_mode_request);
+    assert!(first.len() >= 2, "retried while unanswered: {first:?}");
+    assert!(
+        first.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-6),
+        "{first:?}"
+    );
+    // WHEN the autopilot accepts it, but its HEARTBEAT still shows POSCTL
+    let t_ack = s.t;
+    let ack = codec::command_ack(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED);
+    link.handle(&ap_header(), &ack, t_ack);
+    // ... and acks of commands that are not the request arrive: one accepted, one refused
+    let actuator = MavCmd::MAV_CMD_DO_SET_ACTUATOR;
+    let ok = codec::command_ack(actuator, MavResult::MAV_RESULT_ACCEPTED);
+    link.handle(&ap_header(), &ok, t_ack);
+    let refused = codec::command_ack(actuator, MavResult::MAV_RESULT_DENIED);
+    link.handle(&ap_header(), &refused, t_ack);
+    s.run(&mut link, 2.0);
+    // THEN the request is not sent again until the HEARTBEAT had 1.5 s to show OFFBOARD
+    let again: Vec<f64> = s
+        .times(is_mode_request)
+        .into_iter()
+        .filter(|&t| t > t_ack)
+        .collect();
+    assert!(
+        !again.is_empty(),
+        "resent once the heartbeat did not show it"
+    );
+    assert!(
+        (again[0] - (t_ack + 1.5)).abs() < 1.5 * DT,
+        "resent at {:.2}, accepted at {t_ack:.2}",
+        again[0]
+    );
+    // AND the events carry our command's ack and the refusal, not the routine accepted ack
+    let acks: Vec<(MavCmd, MavResult)> = link
+        .drain_events()
+        .into_iter()
+        .filter_map(|e| match e {
+            LinkEvent::CommandAck { command, result } => Some((command, result)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        acks,
+        [
+            (MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED),
+            (actuator, MavResult::MAV_RESULT_DENIED)
+        ]
+    );
+}
+
+#[test]
+fn only_an_autopilot_s_heartbeat_makes_the_target_not_a_ground_station_s_or_a_companion_s() {
+    use mavlink::dialects::common::{MavAutopilot, HEARTBEAT_DATA};
+    let MavMessage::HEARTBEAT(px4) = codec::autopilot_heartbeat(codec::px4_custom_mode(3, 0), true)
+    else {
+        unreachable!("a HEARTBEAT")
+    };
+    let from = |system_id, component_id| MavHeader {
+        system_id,
+        component_id,
+        sequence: 0,
+    };
+    // GIVEN heartbeats that are not an autopilot's: a ground station (QGroundControl says
+    // "no autopilot"), a ground station that names one, a companion that names one, a
+    // component of the vehicle that flies nothing (a camera's type, "no autopilot")
+    let not_autopilots = [
+        (
+            MavType::MAV_TYPE_GCS,
+            MavAutopilot::MAV_AUTOPILOT_INVALID,
+            255,
+        ),
+        (MavType::MAV_TYPE_GCS, MavAutopilot::MAV_AUTOPILOT_PX4, 254),
+        (
+            MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+            MavAutopilot::MAV_AUTOPILOT_PX4,
+            2,
+        ),
+        (
+            MavType::MAV_TYPE_QUADROTOR,
+            MavAutopilot::MAV_AUTOPILOT_INVALID,
+            3,
+        ),
+    ];
+    let mut link = Offboard::new(&cfg(false, false));
+    for (i, (mavtype, autopilot, system)) in not_autopilots.into_iter().enumerate() {
+        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype,
+            autopilot,
+            ..px4.clone()
+        });
+        link.handle(&from(system, 1), &hb, 0.1 * i as f64);
+        // THEN none of them is taken for the vehicle
+        assert_eq!(link.target(), None, "{mavtype:?} {autopilot:?}");
+    }
+    assert_eq!(link.autopilot_mode(), None);
+    // WHEN the autopilot's own arrives THEN it is the target, and the others stay foreign
+    link.handle(&from(1, 1), &MavMessage::HEARTBEAT(px4.clone()), 1.0);
+    assert_eq!(
+        link.target().map(|t| (t.system_id, t.component_id)),
+        Some((1, 1))
+    );
+    assert_eq!(link.autopilot_mode().map(|m| m.main_mode), Some(3));
+    let gcs = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        ..px4
+    });
+    link.handle(&from(255, 1), &gcs, 1.1);
+    assert_eq!(link.foreign_messages, 1);
+}
+
+#[test]
+fn the_link_reports_what_it_heard_and_sent_for_the_daemon_s_status_line() {
+    use mavlink::dialects::common::{MavLandedState, MavSeverity, EXTENDED_SYS_STATE_DATA};
+    // GIVEN a link that has heard nothing
+    let mut link = Offboard::new(&cfg(false, false));
+    assert_eq!(link.landed(), None);
+    assert_eq!(link.telemetry_age_s(5.0), None);
+    assert_eq!(link.session_start_s(), None);
+    assert!(link.last_sent().is_none());
+    // WHEN a landed vehicle is heard THEN it reads landed, and the setpoint sent is its position
+    let mut s = Script::new();
+    s.run(&mut link, 1.0);
+    assert_eq!(link.landed(), Some(true));
+    let sent = link.last_sent().expect("following setpoints are sent");
+    let last = s.last_setpoint();
+    assert_eq!(sent.p_ned_m, [1.0, 2.0, -1.5]);
+    assert_eq!(sent.p_ned_m.map(|c| c as f32), [last.x, last.y, last.z]);
+    // ... the age of position and attitude counts from the older of the two
+    s.telemetry = false;
+    let t0 = s.t + 0.013;
+    link.handle(
+        &ap_header(),
+        &codec::local_position(0, s.position, [0.0; 3]),
+        t0,
+    );
+    link.handle(
+        &ap_header(),
+        &codec::attitude(0, [0.0; 3], [0.0; 3]),
+        t0 + 0.1,
+    );
+    let age = link.telemetry_age_s(t0 + 0.37).expect("an age");
+    assert!((age - 0.37).abs() < 1e-9, "{age}");
+    s.telemetry = true;
+    // ... plans offered before a session are counted as stale, one by one
+    for _ in 0..3 {
+        assert!(!link.offer_plan(&plan_from(s.t, s.position)));
+    }
+    assert_eq!(link.stale_plans, 3);
+    // ... an undefined landed state is not known, not "in the air"
+    let undefined = MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+        vtol_state: mavlink::dialects::common::MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+        landed_state: MavLandedState::MAV_LANDED_STATE_UNDEFINED,
+    });
+    link.handle(&ap_header(), &undefined, s.t);
+    assert_eq!(link.landed(), None);
+    // ... the autopilot's own messages arrive as events, without their padding
+    let text = codec::statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Preflight Fail: ekf");
+    link.handle(&ap_header(), &text, s.t);
+    assert!(link
+        .drain_events()
+        .contains(&LinkEvent::StatusText("Preflight Fail: ekf".into())));
+    // WHEN the pilot flies and engages OFFBOARD THEN the session starts at the switch
+    let mut link = Offboard::new(&cfg(false, false));
+    let mut s = Script::flying();
+    engaged(&mut link, &mut s);
+    assert_eq!(link.landed(), Some(false));
+    let t_switch = s.t - DT; // the last step's poll
+    let start = link.session_start_s().expect("in a session");
+    assert!((start - t_switch).abs() < 1e-9, "{start} {t_switch}");
+    // ... and a takeover ends it
+    s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
+    s.run(&mut link, 1.0);
+    assert_eq!(link.session_start_s(), None);
+}

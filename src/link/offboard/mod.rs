@@ -200,11 +200,6 @@ impl Offboard {
         self.landed
     }
 
-    /// Whether new plans are being flown.
-    pub fn accepting_plans(&self) -> bool {
-        self.phase == Phase::Active
-    }
-
     /// The vehicle state (configuration frame) when position and attitude are fresh.
     pub fn vehicle_state(&mut self, t_s: f64) -> Option<State> {
         if !self.telemetry_fresh(t_s) {
