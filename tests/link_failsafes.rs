@@ -304,3 +304,29 @@ fn a_hold_brakes_harder_for_a_wall_its_stopping_point_lies_in() {
     );
     assert!(p.vx == 0.0 && p.afx == 0.0, "{p:?}");
 }
+
+#[test]
+fn a_hold_whose_reason_changes_keeps_braking_along_the_same_trajectory() {
+    // GIVEN flying north at 1 m/s, braking to a hold for a stale scan
+    let (mut link, mut s) = flying_a_plan();
+    s.velocity = [1.0, 0.0, 0.0];
+    s.scans = false;
+    s.run_until(&mut link, 1.0, |l| l.phase() != Phase::Active)
+        .expect("never held");
+    let t_hold = s.t - DT;
+    s.run(&mut link, 0.1);
+    // WHEN a fault holds it for another reason mid-way
+    link.fault();
+    s.run(&mut link, 0.1);
+    assert_eq!(holding(&link), Some(HoldReason::Fault));
+    // THEN the setpoints still brake at safety.brake_decel_mps2 (1 m/s²) from where the hold
+    // began: no jump to the stopping point
+    for (t, p) in s.setpoints_since(t_hold) {
+        let v = 1.0 - (t - t_hold);
+        assert!(
+            (f64::from(p.vx) - v).abs() < 1e-5 && p.afx == -1.0,
+            "t {:.2}: {p:?}",
+            t - t_hold
+        );
+    }
+}

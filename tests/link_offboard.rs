@@ -67,7 +67,12 @@ fn a_pilot_engaging_offboard_gets_no_jump_and_plans_from_then_on() {
     let t_engage = s.t;
     s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
         .expect("Active");
-    assert!(link.drain_events().contains(&LinkEvent::Engaged));
+    let ev = link.drain_events();
+    assert!(ev.contains(&LinkEvent::Engaged));
+    assert!(
+        !ev.contains(&LinkEvent::OffboardConfirmed),
+        "never asked for"
+    );
     // A job the planner started before the engagement, finished after it: not flown.
     assert!(!link.offer_plan(&plan_from(t_engage - 0.05, [1.0, 2.0, -1.5])));
     // THEN the setpoints hold where the vehicle is until a new plan arrives
@@ -132,6 +137,14 @@ fn request_offboard_without_arm_waits_for_the_pilot_to_fly() {
     let mut s = Script::new();
     s.run(&mut link, 5.0);
     assert_eq!(s.count(is_mode_request), 0);
+    // ... nor while the pilot has armed it on the ground (OFFBOARD would take off)
+    s.armed = true;
+    s.run(&mut link, 3.0);
+    assert_eq!(s.count(is_mode_request), 0);
+    // ... nor for a vehicle that reads in the air but is disarmed
+    (s.armed, s.landed) = (false, false);
+    s.run(&mut link, 3.0);
+    assert_eq!(s.count(is_mode_request), 0);
     // WHEN the pilot arms and takes off THEN OFFBOARD is asked for; never ARM
     (s.armed, s.landed) = (true, false);
     s.run(&mut link, 1.0);
@@ -140,6 +153,9 @@ fn request_offboard_without_arm_waits_for_the_pilot_to_fly() {
     s.run_until(&mut link, 2.0, |l| l.phase() == Phase::Active)
         .expect("Active");
     assert_eq!(s.count(is_arm), 0);
+    let ev = link.drain_events();
+    let confirmed = ev.iter().filter(|e| **e == LinkEvent::OffboardConfirmed);
+    assert_eq!(confirmed.count(), 1, "{ev:?}");
 }
 
 #[test]
@@ -174,6 +190,40 @@ fn a_refused_command_is_retried_a_bounded_number_of_times_then_reported() {
     )));
     assert!(statustexts(&s).iter().any(|t| t.contains("gave up")));
     assert_eq!(link.phase(), Phase::Following);
+    // ... for good: the refused request is not started over
+    s.run(&mut link, 5.0);
+    assert_eq!(s.count(is_mode_request), 5, "asked again after giving up");
+}
+
+#[test]
+fn a_refused_arm_is_given_up_for_good_and_only_the_arm() {
+    // GIVEN opted in, OFFBOARD granted, ARM refused every time
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Arming)
+        .expect("never Arming");
+    let modes = s.count(is_mode_request);
+    for _ in 0..100 {
+        let ack = codec::command_ack(
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            MavResult::MAV_RESULT_DENIED,
+        );
+        link.handle(&ap_header(), &ack, s.t);
+        s.run(&mut link, 0.05);
+    }
+    // THEN five ARMs, then it gives up and stays out of the way in OFFBOARD, disarmed
+    assert_eq!(s.count(is_arm), 5);
+    assert!(link.drain_events().iter().any(|e| matches!(
+        e,
+        LinkEvent::CommandGaveUp {
+            command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            attempts: 5
+        }
+    )));
+    assert_eq!(link.phase(), Phase::Following);
+    assert_eq!(s.count(is_mode_request), modes);
 }
 
 #[test]
@@ -341,7 +391,7 @@ fn every_message_we_send_decodes_back_with_its_fields() {
     let back = codec::decode_datagram(&bytes);
     assert_eq!(back.len(), s.sent.len());
     let mut seen = [0usize; 5];
-    for ((h, m), (_, orig)) in back.iter().zip(&s.sent) {
+    for ((h, m), (t, orig)) in back.iter().zip(&s.sent) {
         assert_eq!(m, orig);
         assert_eq!((h.system_id, h.component_id), (1, 191));
         match m {
@@ -354,6 +404,8 @@ fn every_message_we_send_decodes_back_with_its_fields() {
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) => {
                 seen[1] += 1;
+                let ms = f64::from(p.time_boot_ms);
+                assert!((ms - 1000.0 * t).abs() <= 1.0, "{ms} ms at {t} s");
                 assert_eq!(
                     p.type_mask.bits(),
                     2048,
@@ -567,4 +619,182 @@ fn the_link_reports_what_it_heard_and_sent_for_the_daemon_s_status_line() {
     s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
     s.run(&mut link, 1.0);
     assert_eq!(link.session_start_s(), None);
+}
+
+/// When the link sent what `pred` picks, from `t0` on.
+fn times_from(s: &Script, t0: f64, pred: fn(&MavMessage) -> bool) -> Vec<f64> {
+    s.times(pred).into_iter().filter(|&t| t >= t0).collect()
+}
+
+/// The events of the kind `pred` among `ev`.
+fn count_events(ev: &[LinkEvent], pred: impl Fn(&LinkEvent) -> bool) -> usize {
+    ev.iter().filter(|e| pred(e)).count()
+}
+
+#[test]
+fn a_pilot_leaving_offboard_while_it_arms_stops_the_arm_for_good() {
+    // GIVEN opted in, OFFBOARD granted on the ground, ARM being sent
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Arming)
+        .expect("never Arming");
+    s.run(&mut link, 0.3);
+    assert!(s.count(is_arm) >= 1);
+    // WHEN the pilot picks POSCTL before the vehicle is armed
+    s.main_mode = codec::PX4_MAIN_MODE_POSCTL;
+    let t_switch = s.t;
+    s.run(&mut link, 5.0);
+    // THEN no ARM goes out once the HEARTBEAT shows it (the next one, within 0.5 s), nor any
+    // request, ever again: the pilot has control
+    let late = |t: &f64| *t > t_switch + 0.5;
+    assert_eq!(s.times(is_arm).iter().filter(|t| late(t)).count(), 0);
+    assert_eq!(
+        s.times(is_mode_request).iter().filter(|t| late(t)).count(),
+        0
+    );
+    assert_eq!(link.phase(), Phase::Following);
+    let ev = link.drain_events();
+    assert_eq!(
+        count_events(&ev, |e| matches!(e, LinkEvent::TakenOver { .. })),
+        1
+    );
+}
+
+#[test]
+fn a_granted_request_is_confirmed_once_and_the_arm_goes_out_with_the_heartbeat_that_shows_it() {
+    // GIVEN opted in, asking for OFFBOARD on the ground
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    assert_eq!(link.phase(), Phase::RequestingOffboard);
+    // WHEN the autopilot switches; its next HEARTBEAT (every 0.5 s) shows it
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    let t_hb = (s.t / 0.5).ceil() * 0.5;
+    s.run(&mut link, 1.0);
+    // THEN the first ARM goes out in that very poll, and no request after it
+    let arms = s.times(is_arm);
+    assert!(
+        !arms.is_empty() && (arms[0] - t_hb).abs() < 1e-9,
+        "{arms:?}, heartbeat at {t_hb}"
+    );
+    assert!(s.times(is_mode_request).iter().all(|&t| t < t_hb));
+    // ... and OFFBOARD is confirmed once
+    let ev = link.drain_events();
+    assert_eq!(
+        count_events(&ev, |e| *e == LinkEvent::OffboardConfirmed),
+        1,
+        "{ev:?}"
+    );
+}
+
+#[test]
+fn a_request_granted_after_the_pilot_disarmed_is_not_repeated_and_nothing_is_armed() {
+    // GIVEN request_offboard without arm, the pilot flying: OFFBOARD is asked for
+    let mut link = Offboard::new(&cfg(true, false));
+    let mut s = Script::flying();
+    s.run(&mut link, 2.0);
+    assert_eq!(link.phase(), Phase::RequestingOffboard);
+    // WHEN the pilot lands and disarms, and then the autopilot grants OFFBOARD
+    (s.armed, s.landed) = (false, true);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    let t_hb = (s.t / 0.5).ceil() * 0.5;
+    s.run(&mut link, 4.0);
+    // THEN the request stops with the HEARTBEAT that shows it, confirmed once; no ARM
+    assert!(
+        s.times(is_mode_request).iter().all(|&t| t < t_hb),
+        "{:?}",
+        s.times(is_mode_request)
+    );
+    assert_eq!(s.count(is_arm), 0);
+    assert_eq!(link.phase(), Phase::Following);
+    let ev = link.drain_events();
+    assert_eq!(count_events(&ev, |e| *e == LinkEvent::OffboardConfirmed), 1);
+}
+
+#[test]
+fn outside_a_session_a_silent_autopilot_stops_everything_and_the_warm_up_starts_again_on_its_return(
+) {
+    // GIVEN opted in (with retries enough not to give up while the autopilot is silent), and
+    // an autopilot that is heard only from t = 2 s
+    let mut c = cfg(true, true);
+    c.link.command_retries = 50;
+    let mut link = Offboard::new(&c);
+    let mut s = Script::new();
+    (s.heartbeat, s.telemetry) = (false, false);
+    s.run(&mut link, 2.0);
+    assert!(s
+        .sent
+        .iter()
+        .all(|(_, m)| !is_setpoint(m) && !is_mode_request(m)));
+    // THEN nothing was lost that was never found
+    assert_eq!(
+        count_events(&link.drain_events(), |e| *e == LinkEvent::AutopilotLost),
+        0
+    );
+    // WHEN it is heard THEN OFFBOARD is asked for a warm-up (1.5 s) after streaming began
+    (s.heartbeat, s.telemetry) = (true, true);
+    s.run(&mut link, 2.5);
+    let first_sp = s.times(is_setpoint)[0];
+    let first_req = s.times(is_mode_request)[0];
+    assert!(first_req - first_sp >= 1.5 - 1e-9, "{first_sp} {first_req}");
+    assert_eq!(link.phase(), Phase::RequestingOffboard);
+    // WHEN its HEARTBEAT stops (position still arrives) THEN after heartbeat_timeout_s (3 s)
+    // the link waits: no setpoints, no requests to a vehicle it cannot hear
+    s.heartbeat = false;
+    let t_silent = s.t;
+    s.run_until(&mut link, 4.0, |l| l.phase() == Phase::WaitingForAutopilot)
+        .expect("never waited");
+    let t_wait = s.t;
+    assert!(t_wait - t_silent <= 3.1, "{}", t_wait - t_silent);
+    s.run(&mut link, 2.0);
+    assert_eq!(link.phase(), Phase::WaitingForAutopilot);
+    assert_eq!(times_from(&s, t_wait, is_setpoint).len(), 0);
+    assert_eq!(times_from(&s, t_wait, is_mode_request).len(), 0);
+    let ev = link.drain_events();
+    assert_eq!(count_events(&ev, |e| *e == LinkEvent::AutopilotLost), 1);
+    assert_eq!(count_events(&ev, |e| *e == LinkEvent::TelemetryLost), 1);
+    // WHEN it is back THEN the warm-up starts over before OFFBOARD is asked for again
+    s.heartbeat = true;
+    let t_back = s.t;
+    s.run(&mut link, 2.5);
+    let sp_back = *times_from(&s, t_back, is_setpoint)
+        .first()
+        .expect("streams again");
+    let req_back = *times_from(&s, t_back, is_mode_request)
+        .first()
+        .expect("asks again");
+    assert!(req_back - sp_back >= 1.5 - 1e-9, "{sp_back} {req_back}");
+    let ev = link.drain_events();
+    assert_eq!(count_events(&ev, |e| *e == LinkEvent::AutopilotBack), 1);
+}
+
+#[test]
+fn the_take_off_is_never_a_session_on_the_ground_and_ends_only_up_and_at_rest() {
+    // GIVEN opted in and armed in OFFBOARD on the ground
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run(&mut link, 1.0);
+    s.armed = true;
+    // THEN from the poll that engages, the phase is the take-off, never flying plans
+    let mut phases = Vec::new();
+    for _ in 0..100 {
+        s.run(&mut link, DT);
+        phases.push(link.phase());
+    }
+    assert!(phases.contains(&Phase::TakingOff), "{phases:?}");
+    assert!(!phases.contains(&Phase::Active), "{phases:?}");
+    // WHEN it is up but still drifting at 0.21 m/s (0.15 north, 0.15 west)
+    s.position[2] -= 1.0;
+    s.landed = false;
+    s.velocity = [0.15, -0.15, 0.0];
+    s.run(&mut link, 1.0);
+    // THEN the take-off is not done; at 0.14 m/s it is
+    assert_eq!(link.phase(), Phase::TakingOff);
+    s.velocity = [0.1, -0.1, 0.0];
+    s.run_until(&mut link, 0.5, |l| l.phase() == Phase::Active)
+        .expect("never Active");
 }

@@ -86,8 +86,11 @@ impl Offboard {
         }
         match self.phase {
             Phase::Arming if !s.offboard => Phase::Following,
-            // The pilot chose another mode while OFFBOARD was being asked for.
-            Phase::RequestingOffboard if s.main_mode != self.mode_at_request => Phase::Following,
+            // The pilot chose another mode while OFFBOARD was being asked for (OFFBOARD itself
+            // is the answer, below: with `link.arm` the ARM goes out in the same poll).
+            Phase::RequestingOffboard if !s.offboard && s.main_mode != self.mode_at_request => {
+                Phase::Following
+            }
             Phase::RequestingOffboard if s.offboard && self.autonomy.arm => Phase::Arming,
             Phase::RequestingOffboard if s.offboard => Phase::Following,
             Phase::Following if s.offboard && self.autonomy.arm => Phase::Arming,
@@ -127,7 +130,9 @@ impl Offboard {
                 self.command.stop();
                 self.events.push(LinkEvent::TelemetryLost);
             }
-            (p, Following) if in_session(p) || p == Arming || p == RequestingOffboard => {
+            // From a session, from Arming or from RequestingOffboard (the other way in,
+            // from WaitingForAutopilot, is matched above).
+            (p, Following) => {
                 if p == RequestingOffboard && s.offboard {
                     self.command.stop();
                     self.events.push(LinkEvent::OffboardConfirmed);
