@@ -162,9 +162,10 @@ impl Capsule {
         let mut cur_q16 = a0 << 10;
         for (i, &mm) in self.distances_mm.iter().enumerate() {
             let offset_q16 = i64::from(self.offsets_q3.get(i).copied().unwrap_or(0)) << 13;
+            // In [0, a full turn): rem_euclid keeps it below FULL_TURN_Q16 = FULL_TURN_Q6 << 10.
             let angle_q6 = ((cur_q16 - offset_q16).rem_euclid(FULL_TURN_Q16) >> 10) as u16;
             out.push(Node {
-                angle_q6: angle_q6.min(FULL_TURN_Q6 - 1),
+                angle_q6,
                 dist_q2: u32::from(mm) << 2,
                 quality: if mm > 0 { CAPSULE_QUALITY } else { 0 },
                 start: false,
@@ -253,6 +254,9 @@ mod tests {
     #[test]
     fn express_encode_parse_roundtrip_and_checksum() {
         let mut c = capsule(100 * 64, 1000, EXPRESS_SAMPLES);
+        // Offsets whose high bits ride in the distance words, for a cabin's first sample and
+        // its second.
+        c.offsets_q3[2] = 0x35;
         c.offsets_q3[3] = 0x2B;
         let b = c.encode_express();
         assert_eq!(check(&b), Ok(()));
@@ -273,6 +277,17 @@ mod tests {
             assert_eq!(n.angle_q6, 10 * 64 + (i as u16) * 8, "sample {i}");
             assert_eq!(n.dist_q2, u32::from(500 + i as u16) * 4);
         }
+    }
+
+    #[test]
+    fn a_capsule_whose_successor_starts_at_its_own_angle_spans_nothing_not_a_full_turn() {
+        // GIVEN ω_k = ω_k+1 = 90° (a stalled head): its samples stay at 90°, they are not
+        // spread round the whole turn as a ring of returns at every angle
+        let c = capsule(90 * 64, 800, DENSE_SAMPLES);
+        let mut out = Vec::new();
+        c.nodes(90 * 64, &mut out);
+        assert_eq!(out.len(), DENSE_SAMPLES);
+        assert!(out.iter().all(|n| n.angle_q6 == 90 * 64), "{out:?}");
     }
 
     #[test]
