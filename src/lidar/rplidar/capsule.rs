@@ -269,13 +269,18 @@ mod tests {
     #[test]
     fn express_angles_spread_to_next_start() {
         // GIVEN ω_k = 10°, ω_k+1 = 14°: WHEN decoded THEN sample i sits at 10 + i·4/32 deg.
-        let c = capsule(10 * 64, 500, EXPRESS_SAMPLES);
+        // Sample 5 has no return (distance 0): it carries no quality.
+        let mut c = capsule(10 * 64, 500, EXPRESS_SAMPLES);
+        c.distances_mm[5] = 0;
         let mut out = Vec::new();
         c.nodes(14 * 64, &mut out);
         assert_eq!(out.len(), 32);
         for (i, n) in out.iter().enumerate() {
             assert_eq!(n.angle_q6, 10 * 64 + (i as u16) * 8, "sample {i}");
-            assert_eq!(n.dist_q2, u32::from(500 + i as u16) * 4);
+            let mm = if i == 5 { 0 } else { 500 + i as u16 };
+            assert_eq!(n.dist_q2, u32::from(mm) * 4);
+            let quality = if i == 5 { 0 } else { CAPSULE_QUALITY };
+            assert_eq!(n.quality, quality, "sample {i}");
         }
     }
 
