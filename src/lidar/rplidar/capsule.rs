@@ -314,6 +314,23 @@ mod tests {
     }
 
     #[test]
+    fn fitted_offsets_round_to_the_nearest_eighth_across_the_wrap_and_on_a_stalled_head() {
+        // GIVEN ω_k = 358°, ω_k+1 = 2° (1/8° per sample across 0°), every sample 5/64° earlier
+        // than the even spread THEN dθ = 0.625 rounds to 1 (Q3)
+        let mut c = capsule(358 * 64, 900, EXPRESS_SAMPLES);
+        let full = 360 * 64;
+        let angles: Vec<u16> = (0..32).map(|i| (358 * 64 + i * 8 - 5) % full).collect();
+        c.fit_offsets(2 * 64, &angles);
+        assert!(c.offsets_q3.iter().all(|&o| o == 1), "{:?}", c.offsets_q3);
+        // GIVEN the next capsule at the same angle (a stalled head) and every sample 1° back
+        // THEN dθ = 8 for all: no spread round the turn
+        let angles = vec![89 * 64; 32];
+        c.start_angle_q6 = 90 * 64;
+        c.fit_offsets(90 * 64, &angles);
+        assert!(c.offsets_q3.iter().all(|&o| o == 8), "{:?}", c.offsets_q3);
+    }
+
+    #[test]
     fn fitted_offsets_move_samples_back() {
         let mut c = capsule(20 * 64, 900, EXPRESS_SAMPLES);
         // Every sample 1° earlier than the even spread: dθ = 8 in Q3.
