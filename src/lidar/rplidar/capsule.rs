@@ -331,6 +331,22 @@ mod tests {
     }
 
     #[test]
+    fn a_sample_its_offset_moves_back_past_its_neighbour_starts_no_revolution() {
+        // GIVEN ω = 10°, then 14°: sample 1 moved back 2° by its offset (to 8.125°, before
+        // sample 0 at 10°)
+        let mut c = capsule(10 * 64, 600, EXPRESS_SAMPLES);
+        c.offsets_q3[1] = 16;
+        let mut pairer = CapsulePairer::default();
+        let mut out = Vec::new();
+        pairer.push(c, &mut out);
+        pairer.push(capsule(14 * 64, 600, EXPRESS_SAMPLES), &mut out);
+        // THEN that is no wrap: no sample starts a revolution
+        assert_eq!(out.len(), EXPRESS_SAMPLES);
+        assert!(out[1].angle_q6 < out[0].angle_q6, "test set-up: {out:?}");
+        assert!(out.iter().all(|n| !n.start), "{out:?}");
+    }
+
+    #[test]
     fn fitted_offsets_move_samples_back() {
         let mut c = capsule(20 * 64, 900, EXPRESS_SAMPLES);
         // Every sample 1° earlier than the even spread: dθ = 8 in Q3.
