@@ -349,6 +349,26 @@ mod tests {
     }
 
     #[test]
+    fn sample_rate_and_conf_values_have_their_byte_layout() {
+        // GET_SAMPLERATE: t_standard then t_express, µs, little-endian
+        let r = SampleRate {
+            standard_us: 0x01F4,
+            express_us: 0x0083,
+        };
+        assert_eq!(r.encode(), [0xF4, 0x01, 0x83, 0x00]);
+        assert_eq!(SampleRate::decode(&r.encode()), Ok(r));
+        // GET_LIDAR_CONF: the entry echoed, then its value
+        let c = LidarConf::decode(&[0x7C, 0, 0, 0, 0x02, 0x01, 0x40, 0x00]).expect("conf");
+        assert_eq!(c.entry, conf::SCAN_MODE_TYPICAL);
+        assert_eq!(c.as_u16(), Some(0x0102));
+        assert_eq!(c.as_u32(), Some(0x0040_0102));
+        assert_eq!(c.encode(), [0x7C, 0, 0, 0, 0x02, 0x01, 0x40, 0x00]);
+        // a value too short for the field is no value
+        let short = LidarConf::decode(&[0x70, 0, 0, 0, 0x03]).expect("conf");
+        assert_eq!((short.as_u16(), short.as_u32()), (None, None));
+    }
+
+    #[test]
     fn info_health_roundtrip_and_short() {
         let info = DeviceInfo {
             model: 0x18,
