@@ -861,3 +861,68 @@ fn an_iterate_with_large_defects_is_never_flown_as_the_least_deep_plan() {
         "braking {deep} m, iterate {shallow} m"
     );
 }
+
+/// The braking law of `tilt_braking` integrated finely (10 µs steps), the tilt a₀ signed
+/// along the way: the braking −a_b acts against the velocity and never reverses it by itself;
+/// at rest, a tilt stronger than the braking moves the vehicle off again. Position and
+/// velocity at every `dt_s` for `n` nodes.
+fn fine_braking(v0: f64, a0: f64, tau: f64, dt_s: f64, n: usize) -> Vec<(f64, f64)> {
+    let h = 1e-5;
+    let steps = (dt_s / h).round() as usize;
+    let (mut p, mut v, mut t) = (0.0, v0, 0.0);
+    let mut out = vec![(p, v)];
+    for _ in 1..n {
+        for _ in 0..steps {
+            let a_res = a0 * (1.0 - t / tau).max(0.0);
+            let pushes_off = a_res.abs() > DECEL_MPS2;
+            let a = if v != 0.0 {
+                a_res - DECEL_MPS2 * v.signum()
+            } else if pushes_off {
+                a_res - DECEL_MPS2 * a_res.signum()
+            } else {
+                0.0
+            };
+            let mut v1 = v + a * h;
+            let reversed = v != 0.0 && v1.signum() != v.signum();
+            if reversed && !(pushes_off && a_res.signum() != v.signum()) {
+                v1 = 0.0;
+            }
+            p += 0.5 * (v + v1) * h;
+            v = v1;
+            t += h;
+        }
+        out.push((p, v));
+    }
+    out
+}
+
+#[test]
+fn a_slow_tilted_vehicle_s_braking_plan_stops_or_turns_back_while_the_tilt_still_acts() {
+    // GIVEN a slow vehicle heading east, rolled, braking with a reaction time of 0.3 s:
+    // - 0.05 m/s, pushed on east at 0.5 m/s², less than the braking's 0.8: it stops within
+    //   the reaction time and stays stopped while the tilt fades;
+    // - 0.2 m/s, pushed west at 2.2 m/s², more than the braking: it stops within the
+    //   reaction time and the tilt carries it back west, until the braking stops it again
+    let g = Config::default().vehicle.gravity_mps2;
+    for (v0, a0) in [(0.05, 0.5), (0.2, -TILT_A0)] {
+        let mut x0 = tilted(ix::VE, ix::ROLL, (a0 / g).atan());
+        x0[ix::VE] = v0;
+        let out = braking_plan_from(x0, TILT_TAU);
+        // THEN every node follows the fine integration of the same law, across nothing
+        let want = fine_braking(v0, a0, TILT_TAU, 0.1, out.plan.x.len());
+        for (k, (x, (p, v))) in out.plan.x.iter().zip(&want).enumerate() {
+            assert!(
+                (x[ix::PE] - p).abs() < 1e-3 && (x[ix::VE] - v).abs() < 1e-2,
+                "{v0} m/s, {a0} m/s², node {k}: east {} m at {} m/s, want {p} m at {v} m/s",
+                x[ix::PE],
+                x[ix::VE]
+            );
+            assert!(x[ix::PN].abs() < 1e-12 && x[ix::VN].abs() < 1e-12);
+        }
+        // ... stopping within the reaction time, and at rest at the end
+        let k_stop = want.iter().position(|&(_, v)| v <= 0.0).expect("stops");
+        assert!(k_stop as f64 * 0.1 <= TILT_TAU, "test set-up: {want:?}");
+        let last = out.plan.x.last().expect("nodes");
+        assert!(last[ix::VE].abs() < 1e-9, "{last:?}");
+    }
+}
