@@ -16,6 +16,26 @@ fn is_setpoint(m: &MavMessage) -> bool {
     matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_))
 }
 
+/// Opted in to OFFBOARD requests and arming, on the ground: OFFBOARD granted, ARM being sent.
+fn arming_on_the_ground() -> (Offboard, Script) {
+    let mut link = Offboard::new(&cfg(true, true));
+    let mut s = Script::new();
+    s.run(&mut link, 2.0);
+    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
+    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Arming)
+        .expect("never Arming");
+    (link, s)
+}
+
+/// Runs the link for `secs`, the autopilot refusing `cmd` every 0.05 s.
+fn refuse_for(link: &mut Offboard, s: &mut Script, cmd: MavCmd, secs: f64) {
+    let ack = codec::command_ack(cmd, MavResult::MAV_RESULT_DENIED);
+    for _ in 0..(secs / 0.05).round() as usize {
+        link.handle(&ap_header(), &ack, s.t);
+        s.run(link, 0.05);
+    }
+}
+
 #[test]
 fn by_default_the_link_never_asks_for_offboard_and_never_arms() {
     // GIVEN the defaults, a landed vehicle, then one the pilot flies, then one in OFFBOARD
@@ -164,11 +184,7 @@ fn a_refused_command_is_retried_a_bounded_number_of_times_then_reported() {
     let mut link = Offboard::new(&c);
     let mut s = Script::new();
     s.run(&mut link, 1.6); // the first request
-    for _ in 0..200 {
-        let ack = codec::command_ack(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_DENIED);
-        link.handle(&ap_header(), &ack, s.t);
-        s.run(&mut link, 0.05);
-    }
+    refuse_for(&mut link, &mut s, MavCmd::MAV_CMD_DO_SET_MODE, 10.0);
     let confirmations: Vec<u8> = s
         .sent
         .iter()
@@ -198,21 +214,9 @@ fn a_refused_command_is_retried_a_bounded_number_of_times_then_reported() {
 #[test]
 fn a_refused_arm_is_given_up_for_good_and_only_the_arm() {
     // GIVEN opted in, OFFBOARD granted, ARM refused every time
-    let mut link = Offboard::new(&cfg(true, true));
-    let mut s = Script::new();
-    s.run(&mut link, 2.0);
-    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
-    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Arming)
-        .expect("never Arming");
+    let (mut link, mut s) = arming_on_the_ground();
     let modes = s.count(is_mode_request);
-    for _ in 0..100 {
-        let ack = codec::command_ack(
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-            MavResult::MAV_RESULT_DENIED,
-        );
-        link.handle(&ap_header(), &ack, s.t);
-        s.run(&mut link, 0.05);
-    }
+    refuse_for(&mut link, &mut s, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 5.0);
     // THEN five ARMs, then it gives up and stays out of the way in OFFBOARD, disarmed
     assert_eq!(s.count(is_arm), 5);
     assert!(link.drain_events().iter().any(|e| matches!(
@@ -634,12 +638,7 @@ fn count_events(ev: &[LinkEvent], pred: impl Fn(&LinkEvent) -> bool) -> usize {
 #[test]
 fn a_pilot_leaving_offboard_while_it_arms_stops_the_arm_for_good() {
     // GIVEN opted in, OFFBOARD granted on the ground, ARM being sent
-    let mut link = Offboard::new(&cfg(true, true));
-    let mut s = Script::new();
-    s.run(&mut link, 2.0);
-    s.main_mode = codec::PX4_MAIN_MODE_OFFBOARD;
-    s.run_until(&mut link, 1.0, |l| l.phase() == Phase::Arming)
-        .expect("never Arming");
+    let (mut link, mut s) = arming_on_the_ground();
     s.run(&mut link, 0.3);
     assert!(s.count(is_arm) >= 1);
     // WHEN the pilot picks POSCTL before the vehicle is armed
