@@ -423,6 +423,59 @@ impl Sqp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
+    use crate::model::{hover_input, hover_state, VehicleParams};
+
+    /// The merit is f + ρ‖c‖₁ + ρ_s V: exact in the penalty ρ, each unit of ρ adding one ℓ1
+    /// norm of the defects (a defect of 0.1 m is not 1, so a sum ρ + ‖c‖₁ would not do).
+    #[test]
+    fn the_merit_adds_rho_times_the_l1_defect_to_the_cost() {
+        let cfg = Config::default();
+        let prm = VehicleParams::from(&cfg.vehicle);
+        let mut ocp = Ocp::new(&prm, &cfg.mpc, &cfg.cost, cfg.safety.clearance_margin_m);
+        let n = ocp.n;
+        let settings = SqpSettings {
+            max_iterations: 1,
+            warm_iterations: 1,
+            settle_tol: 0.0,
+            settle_nodes: 1,
+            stationarity_tol: 1e-3,
+            feasibility_tol: 1e-6,
+            acceptable_feasibility_tol: 1e-3,
+            acceptable_clearance_violation_m: 0.0,
+            levenberg: 1e-4,
+            qp_max_iterations: 50,
+            qp_tolerance: 1e-6,
+        };
+        let mut sqp = Sqp::new(&ocp, settings);
+        let x0 = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut x = vec![x0; n + 1];
+        // Two nodes off the hover the dynamics keep: defects of 0.1 m and 0.03 m (each
+        // counted twice, into and out of its node).
+        x[3][ix::PN] += 0.1;
+        x[7][ix::PE] -= 0.03;
+        let u = vec![hover_input(&prm); n];
+        let r = StageRef {
+            p_ned_m: [1.0, 0.0, -1.0],
+            yaw_rad: 0.0,
+            alpha_rad: 0.0,
+            path_dir_rad: 0.0,
+            at_goal: false,
+        };
+        let refs = vec![r; n + 1];
+        let (l1, _) = ocp.defects(&x0, &x, &u);
+        assert!((l1 - 0.26).abs() < 1e-3, "{l1}");
+        let f = ocp.cost(&x, &u, &refs).total();
+        sqp.rho = 0.0;
+        let (phi0, l1_0) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
+        sqp.rho = 40.0;
+        let (phi40, _) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
+        assert_eq!(l1_0, l1);
+        // No segment: V = 0, so ρ = 0 leaves the cost alone.
+        assert!((phi0 - f).abs() <= 1e-12 * f.abs(), "{phi0} against {f}");
+        let per_rho = (phi40 - phi0) / 40.0;
+        assert!((per_rho - l1).abs() <= 1e-9, "{per_rho} against {l1}");
+    }
 
     #[test]
     fn the_damping_rises_eightfold_after_a_short_step_and_relaxes_fourfold_after_a_full_one() {
