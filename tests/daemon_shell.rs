@@ -3,13 +3,16 @@
 //! UDP in real time.
 //! The panic must hold the vehicle (a HOLD STATUSTEXT, setpoints at rest), then end the run
 //! with a fault (the CLI exits 1) after asking the autopilot for AUTO.LOITER. The test waits
-//! for the run to end; `duration_s` bounds it if the fault is never seen.
+//! for the run to end; a watchdog bounds it if the fault is never seen.
+//! Then the planner dispatch: 10 Hz on the newest scan, never a stale one, and a failing
+//! planner restarted cold once a second.
 
 use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
 use morphoplan::daemon::lidar_feed::LidarFeed;
 use morphoplan::daemon::planner::{Job, PlanWorker, PlannerThread};
 use morphoplan::daemon::shell::{self, Options, Parts};
+use morphoplan::daemon::status::Totals;
 use morphoplan::daemon::transport::Transport;
 use morphoplan::lidar::source::ScanStream;
 use morphoplan::link::codec::{self, Framer};
@@ -93,8 +96,16 @@ fn serve(mut link: UdpLink, stop: Arc<AtomicBool>, seen: Arc<Mutex<Seen>>, t0: I
     }
 }
 
-#[test]
-fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
+/// A run of the shell against the simulated autopilot on loopback UDP, flying `scans` (played
+/// at `cfg.lidar.rate_hz`) with `worker`; returns the totals and what the autopilot saw.
+/// Without a `duration_s` a watchdog sends the process SIGTERM after 60 s, so a run that
+/// never ends by itself fails instead of hanging.
+fn fly(
+    cfg: &Config,
+    worker: impl PlanWorker,
+    scans: usize,
+    duration_s: Option<f64>,
+) -> (Totals, Arc<Mutex<Seen>>) {
     let ap_link = UdpLink::open(&Endpoint::UdpIn(([127, 0, 0, 1], 0).into())).unwrap();
     let ap_addr = ap_link.local_addr().unwrap();
     let (stop, seen, t0) = (
@@ -106,8 +117,22 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
         let (stop, seen) = (stop.clone(), seen.clone());
         std::thread::spawn(move || serve(ap_link, stop, seen, t0))
     };
-    let mut cfg = Config::default();
-    (cfg.link.request_offboard, cfg.link.arm) = (true, true);
+    let done = Arc::new(AtomicBool::new(false));
+    let watchdog = duration_s.is_none().then(|| {
+        let done = done.clone();
+        std::thread::spawn(move || {
+            let until = Instant::now() + Duration::from_secs(60);
+            while !done.load(Ordering::Relaxed) && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            if !done.load(Ordering::Relaxed) {
+                let pid = std::process::id().to_string();
+                let _ = std::process::Command::new("kill")
+                    .args(["-TERM", &pid])
+                    .status();
+            }
+        })
+    });
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -115,24 +140,18 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
     let epoch = Instant::now();
     let ep = Endpoint::UdpOut(ap_addr.to_string());
     let (transport, peer) = rt.block_on(Transport::open(&ep)).unwrap();
-    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), 600).collect());
+    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), scans).collect());
     let parts = Parts {
         transport,
         peer,
         lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
-        planner: PlannerThread::spawn(PanicsOnFifth {
-            inner: PlanStage::new(&cfg, &cfg, None),
-            jobs: None,
-        })
-        .unwrap(),
+        planner: PlannerThread::spawn(worker).unwrap(),
         recorder: None,
         live: None,
     };
-    let opts = Options {
-        epoch,
-        duration_s: Some(30.0),
-    };
-    let totals = rt.block_on(shell::run(&cfg, parts, opts)).unwrap();
+    let opts = Options { epoch, duration_s };
+    let totals = rt.block_on(shell::run(cfg, parts, opts)).unwrap();
+    done.store(true, Ordering::Relaxed);
     // Let the released mode reach the autopilot.
     let until = Instant::now() + Duration::from_secs(2);
     while seen.lock().unwrap().main_mode != codec::PX4_MAIN_MODE_AUTO && Instant::now() < until {
@@ -140,8 +159,31 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
     }
     stop.store(true, Ordering::Relaxed);
     server.join().unwrap();
-    let s = seen.lock().unwrap();
+    if let Some(w) = watchdog {
+        w.join().unwrap();
+    }
     eprintln!("{totals:?}");
+    (totals, seen)
+}
+
+/// The link may request OFFBOARD and arm: the tests fly plans.
+fn flying_config() -> Config {
+    let mut cfg = Config::default();
+    (cfg.link.request_offboard, cfg.link.arm) = (true, true);
+    cfg
+}
+
+/// The run has no `--duration`: only the fault may end it (a deadline in the past, or none
+/// kept, would end it at once without one).
+#[test]
+fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
+    let cfg = flying_config();
+    let worker = PanicsOnFifth {
+        inner: PlanStage::new(&cfg, &cfg, None),
+        jobs: None,
+    };
+    let (totals, seen) = fly(&cfg, worker, 600, None);
+    let s = seen.lock().unwrap();
     assert!(
         totals
             .fault
@@ -165,4 +207,106 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
         codec::PX4_MAIN_MODE_AUTO,
         "released to AUTO.LOITER"
     );
+}
+
+/// What the shell handed the planner: (job time, scan arrival, new session) per job.
+type Jobs = Arc<Mutex<Vec<(f64, f64, bool)>>>;
+
+/// The real pipeline, recording its jobs; from the `fail_from`-th job of the first session on
+/// its input is rejected (a state that is not finite), so the link holds for a failing planner.
+struct Recording {
+    inner: PlanStage,
+    jobs: Jobs,
+    in_session: Option<usize>,
+    fail_from: usize,
+}
+
+impl Recording {
+    fn new(cfg: &Config, fail_from: usize) -> (Self, Jobs) {
+        let jobs = Jobs::default();
+        let w = Self {
+            inner: PlanStage::new(cfg, cfg, None),
+            jobs: jobs.clone(),
+            in_session: None,
+            fail_from,
+        };
+        (w, jobs)
+    }
+}
+
+impl PlanWorker for Recording {
+    fn plan(&mut self, job: &Job, clock: &dyn Clock) -> Cycle {
+        self.jobs
+            .lock()
+            .unwrap()
+            .push((job.t_s, job.scan_received_s, job.new_session));
+        if job.new_session && self.in_session.is_none() {
+            self.in_session = Some(0);
+        }
+        let mut job = job.clone();
+        if let Some(n) = self.in_session.as_mut() {
+            *n += 1;
+            if *n >= self.fail_from {
+                job.state[0] = f64::NAN;
+            }
+        }
+        self.inner.plan(&job, clock)
+    }
+}
+
+/// Revolutions every 0.8 s, each fresh for 0.6 s (`safety.scan_timeout_s`): the shell plans
+/// at 10 Hz on the newest one while it is fresh (several jobs a revolution, not only one at
+/// its arrival) and never on one older than the timeout, in flight or in the hold it causes.
+#[test]
+fn the_shell_replans_the_newest_scan_at_ten_hertz_and_never_a_stale_one() {
+    let mut cfg = flying_config();
+    cfg.lidar.rate_hz = 1.25;
+    cfg.safety.scan_timeout_s = 0.6;
+    let (worker, jobs) = Recording::new(&cfg, usize::MAX);
+    let (totals, _) = fly(&cfg, worker, 100, Some(8.0));
+    assert!(totals.fault.is_none(), "{totals:?}");
+    let jobs = jobs.lock().unwrap();
+    assert!(jobs.len() >= 10, "{} jobs", jobs.len());
+    for (t, received, _) in jobs.iter() {
+        assert!(
+            t - received <= cfg.safety.scan_timeout_s,
+            "a job at {t:.3} s on a scan received at {received:.3} s"
+        );
+    }
+    let most_per_scan = jobs
+        .chunk_by(|a, b| a.1 == b.1)
+        .map(<[_]>::len)
+        .max()
+        .unwrap();
+    assert!(
+        most_per_scan >= 4,
+        "at most {most_per_scan} jobs on one revolution: {jobs:?}"
+    );
+}
+
+/// A planner that keeps failing holds the vehicle and is restarted cold (`new_session`) once
+/// a second, not every cycle and not never.
+#[test]
+fn a_failing_planner_is_restarted_cold_once_a_second() {
+    let cfg = flying_config();
+    let (worker, jobs) = Recording::new(&cfg, 10);
+    let (totals, _) = fly(&cfg, worker, 600, Some(8.0));
+    assert!(totals.fault.is_none(), "{totals:?}");
+    let jobs = jobs.lock().unwrap();
+    let first = jobs.iter().position(|j| j.2).expect("no session");
+    let failing = &jobs[(first + 10).min(jobs.len())..];
+    let resets: Vec<f64> = failing.iter().filter(|j| j.2).map(|j| j.0).collect();
+    assert!(
+        resets.len() >= 3 && failing.len() > 2 * resets.len(),
+        "{} cold restarts in {} failing jobs: {resets:?}",
+        resets.len(),
+        failing.len()
+    );
+    for w in resets.windows(2) {
+        assert!(
+            w[1] - w[0] >= 1.0,
+            "restarts {:.3} s apart: {resets:?}",
+            w[1] - w[0]
+        );
+    }
 }
