@@ -104,7 +104,6 @@ pub async fn run(cfg: &Config, mut parts: Parts, opts: Options) -> std::io::Resu
     let deadline = opts
         .duration_s
         .map(|d| tokio::time::Instant::from_std(epoch + Duration::from_secs_f64(d)));
-    let far = tokio::time::Instant::now() + Duration::from_secs(86_400 * 365);
     let mut poll = interval(POLL);
     poll.set_missed_tick_behavior(MissedTickBehavior::Skip);
     let mut plan_tick = interval(Duration::from_secs_f64(1.0 / PLANNER_RATE_HZ));
@@ -116,7 +115,9 @@ pub async fn run(cfg: &Config, mut parts: Parts, opts: Options) -> std::io::Resu
             biased;
             _ = sigint.recv() => break "SIGINT",
             _ = sigterm.recv() => break "SIGTERM",
-            _ = sleep_until(deadline.unwrap_or(far)) => break "the --duration ended",
+            // Without --duration the branch is off: its sleep is made every turn, never polled.
+            _ = sleep_until(deadline.unwrap_or_else(tokio::time::Instant::now)),
+                if deadline.is_some() => break "the --duration ended",
             r = parts.transport.recv() => match r {
                 Ok(i) => run.incoming(i, now()),
                 Err(e) => run.set_fault(format!("MAVLink transport: {e}")),
