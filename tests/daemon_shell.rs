@@ -11,6 +11,7 @@ use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
 use morphoplan::daemon::lidar_feed::LidarFeed;
 use morphoplan::daemon::planner::{Job, PlanWorker, PlannerThread};
+use morphoplan::daemon::recorder::{RecordSink, RecorderThread};
 use morphoplan::daemon::shell::{self, Options, Parts};
 use morphoplan::daemon::status::Totals;
 use morphoplan::daemon::transport::Transport;
@@ -103,8 +104,9 @@ fn serve(mut link: UdpLink, stop: Arc<AtomicBool>, seen: Arc<Mutex<Seen>>, t0: I
 fn fly(
     cfg: &Config,
     worker: impl PlanWorker,
+    recorder: Option<Box<dyn RecordSink>>,
     scans: usize,
-    duration_s: Option<f64>,
+    (epoch, duration_s): (Instant, Option<f64>),
 ) -> (Totals, Arc<Mutex<Seen>>) {
     let ap_link = UdpLink::open(&Endpoint::UdpIn(([127, 0, 0, 1], 0).into())).unwrap();
     let ap_addr = ap_link.local_addr().unwrap();
@@ -137,7 +139,6 @@ fn fly(
         .enable_all()
         .build()
         .unwrap();
-    let epoch = Instant::now();
     let ep = Endpoint::UdpOut(ap_addr.to_string());
     let (transport, peer) = rt.block_on(Transport::open(&ep)).unwrap();
     let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), scans).collect());
@@ -146,7 +147,7 @@ fn fly(
         peer,
         lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
         planner: PlannerThread::spawn(worker).unwrap(),
-        recorder: None,
+        recorder: recorder.map(|r| RecorderThread::spawn(r).unwrap()),
         live: None,
     };
     let opts = Options { epoch, duration_s };
@@ -182,7 +183,7 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
         inner: PlanStage::new(&cfg, &cfg, None),
         jobs: None,
     };
-    let (totals, seen) = fly(&cfg, worker, 600, None);
+    let (totals, seen) = fly(&cfg, worker, None, 600, (Instant::now(), None));
     let s = seen.lock().unwrap();
     assert!(
         totals
@@ -209,26 +210,41 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
     );
 }
 
-/// What the shell handed the planner: (job time, scan arrival, new session) per job.
-type Jobs = Arc<Mutex<Vec<(f64, f64, bool)>>>;
+/// What the shell handed the planner, per job.
+#[derive(Debug, Clone, Copy)]
+struct JobSeen {
+    /// The job's time and its scan's arrival, s since the run's epoch.
+    t_s: f64,
+    received_s: f64,
+    new_session: bool,
+    /// When the worker returned it, on the same epoch.
+    done_s: f64,
+}
 
-/// The real pipeline, recording its jobs; from the `fail_from`-th job of the first session on
-/// its input is rejected (a state that is not finite), so the link holds for a failing planner.
+type Jobs = Arc<Mutex<Vec<JobSeen>>>;
+
+/// The real pipeline, recording its jobs, taking at least `slow_s` a job (a slower computer);
+/// from the `fail_from`-th job of the first session on its input is rejected (a state that is
+/// not finite), so the link holds for a failing planner.
 struct Recording {
     inner: PlanStage,
     jobs: Jobs,
     in_session: Option<usize>,
     fail_from: usize,
+    slow_s: f64,
+    epoch: Instant,
 }
 
 impl Recording {
-    fn new(cfg: &Config, fail_from: usize) -> (Self, Jobs) {
+    fn new(cfg: &Config, fail_from: usize, slow_s: f64, epoch: Instant) -> (Self, Jobs) {
         let jobs = Jobs::default();
         let w = Self {
             inner: PlanStage::new(cfg, cfg, None),
             jobs: jobs.clone(),
             in_session: None,
             fail_from,
+            slow_s,
+            epoch,
         };
         (w, jobs)
     }
@@ -236,45 +252,85 @@ impl Recording {
 
 impl PlanWorker for Recording {
     fn plan(&mut self, job: &Job, clock: &dyn Clock) -> Cycle {
-        self.jobs
-            .lock()
-            .unwrap()
-            .push((job.t_s, job.scan_received_s, job.new_session));
         if job.new_session && self.in_session.is_none() {
             self.in_session = Some(0);
         }
-        let mut job = job.clone();
+        let mut input = job.clone();
         if let Some(n) = self.in_session.as_mut() {
             *n += 1;
             if *n >= self.fail_from {
-                job.state[0] = f64::NAN;
+                input.state[0] = f64::NAN;
             }
         }
-        self.inner.plan(&job, clock)
+        let c = self.inner.plan(&input, clock);
+        let until = job.t_s + self.slow_s;
+        while self.epoch.elapsed().as_secs_f64() < until {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        self.jobs.lock().unwrap().push(JobSeen {
+            t_s: job.t_s,
+            received_s: job.scan_received_s,
+            new_session: job.new_session,
+            done_s: self.epoch.elapsed().as_secs_f64(),
+        });
+        c
     }
 }
 
-/// Revolutions every 0.8 s, each fresh for 0.6 s (`safety.scan_timeout_s`): the shell plans
+/// Every cycle the planner finished is counted (the last job may still be out at the end).
+fn assert_cycles_counted(totals: &Totals, jobs: &[JobSeen]) {
+    let n = jobs.len() as u64;
+    assert!(
+        totals.cycles == n || totals.cycles + 1 == n,
+        "{} cycles counted for {n} jobs",
+        totals.cycles
+    );
+}
+
+/// Revolutions every 0.77 s, each fresh for 0.6 s (`safety.scan_timeout_s`): the shell plans
 /// at 10 Hz on the newest one while it is fresh (several jobs a revolution, not only one at
 /// its arrival) and never on one older than the timeout, in flight or in the hold it causes.
+/// The revolutions drift against the 10 Hz tick (0.03 s a turn), so some tick falls just
+/// after a revolution's job: it must wait for the jobs' spacing.
 #[test]
 fn the_shell_replans_the_newest_scan_at_ten_hertz_and_never_a_stale_one() {
     let mut cfg = flying_config();
-    cfg.lidar.rate_hz = 1.25;
+    cfg.lidar.rate_hz = 1.3;
     cfg.safety.scan_timeout_s = 0.6;
-    let (worker, jobs) = Recording::new(&cfg, usize::MAX);
-    let (totals, _) = fly(&cfg, worker, 100, Some(8.0));
+    let epoch = Instant::now();
+    let (worker, jobs) = Recording::new(&cfg, usize::MAX, 0.0, epoch);
+    let (sink, recorded) = Counting::sink(usize::MAX);
+    let (totals, _) = fly(&cfg, worker, Some(sink), 100, (epoch, Some(8.0)));
     assert!(totals.fault.is_none(), "{totals:?}");
     let jobs = jobs.lock().unwrap();
     assert!(jobs.len() >= 10, "{} jobs", jobs.len());
-    for (t, received, _) in jobs.iter() {
+    assert_cycles_counted(&totals, &jobs);
+    // Every finished cycle reached the record (or was counted as dropped).
+    let recorded = *recorded.lock().unwrap() as u64;
+    assert_eq!(
+        recorded + totals.record_dropped,
+        totals.cycles,
+        "{totals:?}"
+    );
+    for j in jobs.iter() {
         assert!(
-            t - received <= cfg.safety.scan_timeout_s,
-            "a job at {t:.3} s on a scan received at {received:.3} s"
+            j.t_s - j.received_s <= cfg.safety.scan_timeout_s,
+            "a job at {:.3} s on a scan received at {:.3} s",
+            j.t_s,
+            j.received_s
+        );
+    }
+    // A tick's job never follows a revolution's job (or the reverse) at once.
+    for w in jobs.windows(2) {
+        assert!(
+            w[1].t_s - w[0].t_s >= 0.05,
+            "jobs at {:.3} and {:.3} s",
+            w[0].t_s,
+            w[1].t_s
         );
     }
     let most_per_scan = jobs
-        .chunk_by(|a, b| a.1 == b.1)
+        .chunk_by(|a, b| a.received_s == b.received_s)
         .map(<[_]>::len)
         .max()
         .unwrap();
@@ -285,17 +341,32 @@ fn the_shell_replans_the_newest_scan_at_ten_hertz_and_never_a_stale_one() {
 }
 
 /// A planner that keeps failing holds the vehicle and is restarted cold (`new_session`) once
-/// a second, not every cycle and not never.
+/// a second, not every cycle and not never. It takes 0.15 s a job, longer than the 10 Hz
+/// tick: no job is handed over before the one before it came back.
 #[test]
 fn a_failing_planner_is_restarted_cold_once_a_second() {
     let cfg = flying_config();
-    let (worker, jobs) = Recording::new(&cfg, 10);
-    let (totals, _) = fly(&cfg, worker, 600, Some(8.0));
+    let epoch = Instant::now();
+    let (worker, jobs) = Recording::new(&cfg, 3, 0.15, epoch);
+    let (totals, _) = fly(&cfg, worker, None, 600, (epoch, Some(10.0)));
     assert!(totals.fault.is_none(), "{totals:?}");
     let jobs = jobs.lock().unwrap();
-    let first = jobs.iter().position(|j| j.2).expect("no session");
-    let failing = &jobs[(first + 10).min(jobs.len())..];
-    let resets: Vec<f64> = failing.iter().filter(|j| j.2).map(|j| j.0).collect();
+    assert_cycles_counted(&totals, &jobs);
+    for w in jobs.windows(2) {
+        assert!(
+            w[1].t_s >= w[0].done_s,
+            "a job at {:.3} s while the one before ran until {:.3} s",
+            w[1].t_s,
+            w[0].done_s
+        );
+    }
+    let first = jobs.iter().position(|j| j.new_session).expect("no session");
+    let failing = &jobs[(first + 3).min(jobs.len())..];
+    let resets: Vec<f64> = failing
+        .iter()
+        .filter(|j| j.new_session)
+        .map(|j| j.t_s)
+        .collect();
     assert!(
         resets.len() >= 3 && failing.len() > 2 * resets.len(),
         "{} cold restarts in {} failing jobs: {resets:?}",
@@ -309,4 +380,65 @@ fn a_failing_planner_is_restarted_cold_once_a_second() {
             w[1] - w[0]
         );
     }
+}
+
+/// A record that counts its cycles and dies (panics) on its `die_at`-th.
+struct Counting {
+    cycles: Arc<Mutex<usize>>,
+    die_at: usize,
+}
+
+impl Counting {
+    fn sink(die_at: usize) -> (Box<dyn RecordSink>, Arc<Mutex<usize>>) {
+        let cycles = Arc::new(Mutex::new(0));
+        let sink = Self {
+            cycles: cycles.clone(),
+            die_at,
+        };
+        (Box::new(sink), cycles)
+    }
+}
+
+impl RecordSink for Counting {
+    fn cycle(&mut self, _: &Cycle) {
+        let n = {
+            let mut n = self.cycles.lock().unwrap();
+            *n += 1;
+            *n
+        };
+        assert!(n < self.die_at, "planted recorder death");
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// A recorder that dies mid-flight is a fault: the vehicle is held, then released to
+/// AUTO.LOITER, and the run ends with the fault named.
+#[test]
+fn a_recorder_that_dies_mid_flight_holds_the_vehicle_and_ends_the_run() {
+    let cfg = flying_config();
+    let epoch = Instant::now();
+    let (worker, _) = Recording::new(&cfg, usize::MAX, 0.0, epoch);
+    let (sink, recorded) = Counting::sink(20);
+    let (totals, seen) = fly(&cfg, worker, Some(sink), 600, (epoch, None));
+    assert!(
+        totals
+            .fault
+            .as_deref()
+            .is_some_and(|f| f.contains("recorder")),
+        "{totals:?}"
+    );
+    assert_eq!(*recorded.lock().unwrap(), 20);
+    let s = seen.lock().unwrap();
+    assert!(
+        s.fault_hold_s.is_some(),
+        "no HOLD (daemon fault) STATUSTEXT"
+    );
+    assert_eq!(
+        s.main_mode,
+        codec::PX4_MAIN_MODE_AUTO,
+        "released to AUTO.LOITER"
+    );
 }
