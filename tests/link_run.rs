@@ -171,6 +171,12 @@ fn lidar_on(link: &PathBuf) -> PtyEmulator {
     emu
 }
 
+/// The setpoint rate of a status line, `setpoints R Hz`.
+fn setpoint_rate(line: &str) -> Option<f64> {
+    let rest = &line[line.find("  setpoints ")? + 12..];
+    rest.split_whitespace().next()?.parse().ok()
+}
+
 /// The LiDAR counts of a status line, `lidar N ok / M rejected / S sessions`: (N, S).
 fn lidar_counts(line: &str) -> Option<(u64, u64)> {
     let rest = &line[line.find("  lidar ")? + 8..];
@@ -326,6 +332,12 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         "released to AUTO.LOITER on exit"
     );
     assert!(text.contains("scan-to-setpoint p50"), "{text}");
+    // The status line's setpoint rate is the last second's, at most the stream's rate
+    // (link.setpoint_rate_hz, 30 Hz) give or take a period's jitter, and it was streaming.
+    let rates: Vec<f64> = log.lines().filter_map(setpoint_rate).collect();
+    assert!(rates.len() >= 5, "{} status lines:\n{log}", rates.len());
+    assert!(rates.iter().all(|r| *r <= 40.0), "{rates:?}");
+    assert!(rates.iter().any(|r| *r >= 20.0), "{rates:?}");
     assert_eq!(
         tail,
         [Request::Stop, Request::SetMotorPwm { pwm: 0 }],
