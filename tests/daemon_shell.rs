@@ -342,7 +342,8 @@ fn the_shell_replans_the_newest_scan_at_ten_hertz_and_never_a_stale_one() {
 
 /// A planner that keeps failing holds the vehicle and is restarted cold (`new_session`) once
 /// a second, not every cycle and not never. It takes 0.15 s a job, longer than the 10 Hz
-/// tick: no job is handed over before the one before it came back.
+/// tick: no job is handed over before the one before it came back, and the plans it made
+/// before failing reached the autopilot 0.15 s or more after their scans.
 #[test]
 fn a_failing_planner_is_restarted_cold_once_a_second() {
     let cfg = flying_config();
@@ -352,6 +353,14 @@ fn a_failing_planner_is_restarted_cold_once_a_second() {
     assert!(totals.fault.is_none(), "{totals:?}");
     let jobs = jobs.lock().unwrap();
     assert_cycles_counted(&totals, &jobs);
+    // From a revolution's arrival to the first setpoint of the plan made on it: the planner's
+    // 0.15 s at least, and no more than the scan's timeout (0.3 s), the planner and a
+    // setpoint period or so.
+    let latency = &totals.scan_to_setpoint_ms;
+    assert!(
+        !latency.is_empty() && latency.iter().all(|l| (150.0..900.0).contains(l)),
+        "scan to setpoint: {latency:?} ms"
+    );
     for w in jobs.windows(2) {
         assert!(
             w[1].t_s >= w[0].done_s,
