@@ -343,14 +343,21 @@ fn the_shell_replans_the_newest_scan_at_ten_hertz_and_never_a_stale_one() {
 /// A planner that keeps failing holds the vehicle and is restarted cold (`new_session`) once
 /// a second, not every cycle and not never. It takes 0.15 s a job, longer than the 10 Hz
 /// tick: no job is handed over before the one before it came back, and the plans it made
-/// before failing reached the autopilot 0.15 s or more after their scans.
+/// before failing reached the autopilot 0.15 s or more after their scans. A record that
+/// cannot be closed at the end is a fault named after the record.
 #[test]
 fn a_failing_planner_is_restarted_cold_once_a_second() {
     let cfg = flying_config();
     let epoch = Instant::now();
     let (worker, jobs) = Recording::new(&cfg, 3, 0.15, epoch);
-    let (totals, _) = fly(&cfg, worker, None, 600, (epoch, Some(10.0)));
-    assert!(totals.fault.is_none(), "{totals:?}");
+    // Its record cannot be closed at the end: that, and only that, is the run's fault.
+    let (sink, _) = Counting::failing_to_close(usize::MAX, Some("disk full"));
+    let (totals, _) = fly(&cfg, worker, Some(sink), 600, (epoch, Some(10.0)));
+    assert_eq!(
+        totals.fault.as_deref(),
+        Some("flight record: disk full"),
+        "{totals:?}"
+    );
     let jobs = jobs.lock().unwrap();
     assert_cycles_counted(&totals, &jobs);
     // From a revolution's arrival to the first setpoint of the plan made on it: the planner's
@@ -391,18 +398,28 @@ fn a_failing_planner_is_restarted_cold_once_a_second() {
     }
 }
 
-/// A record that counts its cycles and dies (panics) on its `die_at`-th.
+/// A record that counts its cycles and dies (panics) on its `die_at`-th, or cannot be
+/// closed (`close_error`).
 struct Counting {
     cycles: Arc<Mutex<usize>>,
     die_at: usize,
+    close_error: Option<String>,
 }
 
 impl Counting {
     fn sink(die_at: usize) -> (Box<dyn RecordSink>, Arc<Mutex<usize>>) {
+        Self::failing_to_close(die_at, None)
+    }
+
+    fn failing_to_close(
+        die_at: usize,
+        close_error: Option<&str>,
+    ) -> (Box<dyn RecordSink>, Arc<Mutex<usize>>) {
         let cycles = Arc::new(Mutex::new(0));
         let sink = Self {
             cycles: cycles.clone(),
             die_at,
+            close_error: close_error.map(str::to_string),
         };
         (Box::new(sink), cycles)
     }
@@ -419,7 +436,7 @@ impl RecordSink for Counting {
     }
 
     fn finish(self: Box<Self>) -> Result<(), String> {
-        Ok(())
+        self.close_error.map_or(Ok(()), Err)
     }
 }
 

@@ -331,6 +331,12 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         codec::PX4_MAIN_MODE_AUTO,
         "released to AUTO.LOITER on exit"
     );
+    assert_eq!(
+        log.matches("asking the autopilot to hold (AUTO.LOITER)")
+            .count(),
+        1,
+        "{log}"
+    );
     assert!(text.contains("scan-to-setpoint p50"), "{text}");
     // The status line's setpoint rate is the last second's, at most the stream's rate
     // (link.setpoint_rate_hz, 30 Hz) give or take a period's jitter, and it was streaming.
