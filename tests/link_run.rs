@@ -337,6 +337,25 @@ fn over_a_serial_line_it_flies_holds_when_the_lidar_is_unplugged_and_resumes() {
         1,
         "{log}"
     );
+    // The banner names the serial line; the status lines say the autopilot's mode, where the
+    // vehicle is, and how many cycles the planner finished, the last one's solve time.
+    assert!(log.contains(&format!("MAVLink serial {tty} (")), "{log}");
+    let status: Vec<&str> = log.lines().filter(|l| l.contains("  setpoints ")).collect();
+    assert!(
+        status.iter().any(|l| l.contains("  OFFBOARD armed")),
+        "{log}"
+    );
+    assert!(status.iter().any(|l| l.contains("  north ")), "{log}");
+    let cycles: Vec<u64> = status
+        .iter()
+        .filter_map(|l| l.split("  cycles ").nth(1)?.split(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(cycles.len(), status.len(), "{log}");
+    assert!(
+        cycles.windows(2).all(|w| w[0] <= w[1]) && cycles[cycles.len() - 1] >= 5,
+        "{cycles:?}"
+    );
+    assert!(status.iter().any(|l| l.contains(" ms  peer ")), "{log}");
     assert!(text.contains("scan-to-setpoint p50"), "{text}");
     // The status line's setpoint rate is the last second's, at most the stream's rate
     // (link.setpoint_rate_hz, 30 Hz) give or take a period's jitter, and it was streaming.
