@@ -7,7 +7,7 @@
 //! it must reconnect and fly plans again; SIGTERM then stops it cleanly, releasing the
 //! autopilot to AUTO.LOITER. The test follows the daemon's log line by line, so it waits for
 //! events, not for time; `--duration 90` bounds it if an event never comes. Times are printed,
-//! not asserted.
+//! not asserted. Last, the serial transport alone: a line whose far end closes is an error.
 
 use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
@@ -395,4 +395,41 @@ fn sitl_flies_open_field_through_the_link_and_prints_the_summary() {
         serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
     assert_eq!(v["link"]["final_phase"], "Active");
     assert_eq!(v["metrics"]["reached_goal"], true);
+}
+
+/// A serial MAVLink line whose far end goes away (the pty's master closed, as a USB adapter
+/// pulled out) is an error of the transport, which the daemon turns into a fault, not a
+/// silence it would wait on for ever; what was sent before it is delivered.
+#[test]
+fn a_serial_line_whose_far_end_closes_is_a_transport_error() {
+    use morphoplan::daemon::transport::{Incoming, Transport};
+    use morphoplan::link::Endpoint;
+    let (mut master, slave) = TTYPort::pair().expect("pty");
+    let path = slave.name().expect("pty path");
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let ep = Endpoint::Serial {
+        path: path.clone(),
+        baud: 921_600,
+    };
+    let (mut transport, _) = rt.block_on(Transport::open(&ep)).expect("open");
+    assert_eq!(transport.describe(), format!("serial {path}"));
+    master.write_all(b"\xfd\x09hello").unwrap();
+    let first = rt
+        .block_on(async { tokio::time::timeout(Duration::from_secs(10), transport.recv()).await });
+    match first {
+        Ok(Ok(Incoming::Bytes(b))) => assert_eq!(b, b"\xfd\x09hello"),
+        _ => panic!("the bytes were not delivered"),
+    }
+    drop(master);
+    drop(slave);
+    let next = rt
+        .block_on(async { tokio::time::timeout(Duration::from_secs(10), transport.recv()).await });
+    match next {
+        Ok(Err(e)) => assert!(e.to_string().contains(&path), "{e}"),
+        Ok(Ok(_)) => panic!("bytes from a closed line"),
+        Err(_) => panic!("no error within 10 s of the line closing"),
+    }
 }
