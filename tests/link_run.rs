@@ -399,7 +399,8 @@ fn sitl_flies_open_field_through_the_link_and_prints_the_summary() {
 
 /// A serial MAVLink line whose far end goes away (the pty's master closed, as a USB adapter
 /// pulled out) is an error of the transport, which the daemon turns into a fault, not a
-/// silence it would wait on for ever; what was sent before it is delivered.
+/// silence it would wait on for ever; a quiet line is not an error, and what was sent before
+/// the end is delivered.
 #[test]
 fn a_serial_line_whose_far_end_closes_is_a_transport_error() {
     use morphoplan::daemon::transport::{Incoming, Transport};
@@ -416,6 +417,8 @@ fn a_serial_line_whose_far_end_closes_is_a_transport_error() {
     };
     let (mut transport, _) = rt.block_on(Transport::open(&ep)).expect("open");
     assert_eq!(transport.describe(), format!("serial {path}"));
+    // A silent line is not a closed one: quiet for four of the reader's 50 ms timeouts first.
+    std::thread::sleep(Duration::from_millis(200));
     master.write_all(b"\xfd\x09hello").unwrap();
     let first = rt
         .block_on(async { tokio::time::timeout(Duration::from_secs(10), transport.recv()).await });
