@@ -7,7 +7,8 @@
 //! it must reconnect and fly plans again; SIGTERM then stops it cleanly, releasing the
 //! autopilot to AUTO.LOITER. The test follows the daemon's log line by line, so it waits for
 //! events, not for time; `--duration 90` bounds it if an event never comes. Times are printed,
-//! not asserted. Last, the serial transport alone: a line whose far end closes is an error.
+//! not asserted. Last, the serial transport alone: a line whose far end closes is an error,
+//! and a dropped transport lets its line go.
 
 use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
@@ -435,4 +436,40 @@ fn a_serial_line_whose_far_end_closes_is_a_transport_error() {
         Ok(Ok(_)) => panic!("bytes from a closed line"),
         Err(_) => panic!("no error within 10 s of the line closing"),
     }
+}
+
+/// Dropping the serial transport (the daemon's exit, or a test's end) releases the line: its
+/// reader thread stops and closes the device, so the far end sees it go.
+#[test]
+fn dropping_the_serial_transport_releases_the_line() {
+    use morphoplan::daemon::transport::Transport;
+    use morphoplan::link::Endpoint;
+    let (mut master, slave) = TTYPort::pair().expect("pty");
+    let ep = Endpoint::Serial {
+        path: slave.name().expect("pty path"),
+        baud: 921_600,
+    };
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let (transport, _) = rt.block_on(Transport::open(&ep)).expect("open");
+    drop(slave);
+    drop(transport);
+    master.set_timeout(Duration::from_millis(100)).unwrap();
+    let until = Instant::now() + Duration::from_secs(10);
+    let mut buf = [0u8; 64];
+    let closed = loop {
+        match master.read(&mut buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut && Instant::now() < until => {}
+            Ok(n) if n > 0 && Instant::now() < until => {}
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => break false,
+            Ok(0) | Err(_) => break true,
+            Ok(_) => break false,
+        }
+    };
+    assert!(
+        closed,
+        "the line is still held open 10 s after the transport was dropped"
+    );
 }
