@@ -468,3 +468,38 @@ fn a_recorder_that_dies_mid_flight_holds_the_vehicle_and_ends_the_run() {
         "released to AUTO.LOITER"
     );
 }
+
+/// `udpout:` to an autopilot that is not up yet (nobody on the port, which answers the
+/// daemon's HEARTBEATs with ICMP "port unreachable"): no fault, the daemon waits for it until
+/// the run's end, and the planner never runs.
+#[test]
+fn an_autopilot_that_is_not_up_yet_is_waited_for_not_a_fault() {
+    let closed = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = closed.local_addr().unwrap();
+    drop(closed);
+    let cfg = flying_config();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let epoch = Instant::now();
+    let ep = Endpoint::UdpOut(addr.to_string());
+    let (transport, peer) = rt.block_on(Transport::open(&ep)).unwrap();
+    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), 100).collect());
+    let parts = Parts {
+        transport,
+        peer,
+        lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
+        planner: PlannerThread::spawn(PlanStage::new(&cfg, &cfg, None)).unwrap(),
+        recorder: None,
+        live: None,
+    };
+    let opts = Options {
+        epoch,
+        duration_s: Some(3.0),
+    };
+    let totals = rt.block_on(shell::run(&cfg, parts, opts)).unwrap();
+    assert!(totals.fault.is_none(), "{totals:?}");
+    assert_eq!(totals.final_phase, "WaitingForAutopilot", "{totals:?}");
+    assert_eq!(totals.cycles, 0, "{totals:?}");
+}
