@@ -380,17 +380,7 @@ impl Sqp {
             .fold(0.0f64, |m, v| m.max(v.abs()));
         self.rho = self.rho.max(1.1 * lam + 1e-3);
         let (phi0, l1) = self.merit(ocp, x0, x, u, refs);
-        let grad_dot: f64 = self
-            .qp
-            .q
-            .iter()
-            .zip(&self.qp.step)
-            .map(|(g, d)| g * d)
-            .sum();
-        // q·Δz includes ρ_s Σσ (the QP's model of the violation after the step), so the
-        // model's change of ρ_s V is q·Δz's slack part minus ρ_s V now.
-        let v = ocp.clearance_violation(x);
-        let slope = grad_dot - self.rho * l1 - Self::clearance_penalty(ocp) * v;
+        let slope = self.model_slope(ocp, x, l1);
         // Round-off allowance: a (near) zero step at a stationary point must be accepted.
         let slack = 1e-12 * (1.0 + phi0.abs());
         let mut alpha = 1.0;
@@ -405,6 +395,22 @@ impl Sqp {
             alpha *= 0.5;
         }
         None
+    }
+
+    /// The merit's slope along the QP step as the QP models it, at the iterate `x` whose
+    /// defects have ℓ1 norm `l1`: ∇f·Δz − ρ‖c‖₁ − ρ_s V (the step removes the linearized
+    /// defects). q·Δz includes ρ_s Σσ (the QP's model of the violation after the step), so
+    /// the model's change of ρ_s V is q·Δz's slack part minus ρ_s V now.
+    fn model_slope(&self, ocp: &Ocp, x: &[State], l1: f64) -> f64 {
+        let grad_dot: f64 = self
+            .qp
+            .q
+            .iter()
+            .zip(&self.qp.step)
+            .map(|(g, d)| g * d)
+            .sum();
+        let v = ocp.clearance_violation(x);
+        grad_dot - self.rho * l1 - Self::clearance_penalty(ocp) * v
     }
 
     fn trial(&mut self, alpha: f64, x: &[State], u: &[Input]) {
@@ -426,13 +432,12 @@ mod tests {
     use crate::config::Config;
     use crate::model::{hover_input, hover_state, VehicleParams};
 
-    /// The merit is f + ρ‖c‖₁ + ρ_s V: exact in the penalty ρ, each unit of ρ adding one ℓ1
-    /// norm of the defects (a defect of 0.1 m is not 1, so a sum ρ + ‖c‖₁ would not do).
-    #[test]
-    fn the_merit_adds_rho_times_the_l1_defect_to_the_cost() {
+    /// The default planner's OCP with no segment, a hover start with two nodes off the
+    /// dynamics, and a reference 1 m north: (ocp, sqp, x0, x, u, refs).
+    fn off_hover_problem() -> (Ocp, Sqp, State, Vec<State>, Vec<Input>, Vec<StageRef>) {
         let cfg = Config::default();
         let prm = VehicleParams::from(&cfg.vehicle);
-        let mut ocp = Ocp::new(&prm, &cfg.mpc, &cfg.cost, cfg.safety.clearance_margin_m);
+        let ocp = Ocp::new(&prm, &cfg.mpc, &cfg.cost, cfg.safety.clearance_margin_m);
         let n = ocp.n;
         let settings = SqpSettings {
             max_iterations: 1,
@@ -447,11 +452,10 @@ mod tests {
             qp_max_iterations: 50,
             qp_tolerance: 1e-6,
         };
-        let mut sqp = Sqp::new(&ocp, settings);
+        let sqp = Sqp::new(&ocp, settings);
         let x0 = hover_state([0.0, 0.0, -1.0], 0.0);
         let mut x = vec![x0; n + 1];
-        // Two nodes off the hover the dynamics keep: defects of 0.1 m and 0.03 m (each
-        // counted twice, into and out of its node).
+        // Defects of 0.1 m and 0.03 m (each counted twice, into and out of its node).
         x[3][ix::PN] += 0.1;
         x[7][ix::PE] -= 0.03;
         let u = vec![hover_input(&prm); n];
@@ -462,7 +466,109 @@ mod tests {
             path_dir_rad: 0.0,
             at_goal: false,
         };
-        let refs = vec![r; n + 1];
+        (ocp, sqp, x0, x, u, vec![r; n + 1])
+    }
+
+    /// Along an overshooting step the line search halves to the longest step length of 1,
+    /// 1/2, … whose ℓ1 merit decreases sufficiently (Armijo, 1e-4 of the model's slope): for
+    /// the QP step ×6, ×1.5 of it, α = 1/4, where ×3 (α = 1/2) doubles the defects and
+    /// overshoots the cost's minimum. The penalty is raised just above the dynamics
+    /// multipliers, and every node moves along the step by α.
+    #[test]
+    fn the_line_search_takes_the_longest_halving_with_sufficient_decrease_of_the_merit() {
+        // ×8.8: ×1.1 the QP step, α = 1/8; ×2.2 (α = 1/4) raises the merit by less than the
+        // merit itself, so only the sufficient-decrease test rejects it, not a tolerance.
+        for (scale, expected) in [(6.0, 0.25), (8.8, 0.125)] {
+            line_search_along_a_scaled_step(scale, expected);
+        }
+    }
+
+    /// The merit's slope the line search is given is its directional derivative along the QP
+    /// step, ∇f·Δz − ρ‖c‖₁ (no segment: V = 0), to a finite difference's precision.
+    #[test]
+    fn the_model_slope_is_the_merit_s_derivative_along_the_step() {
+        let (mut ocp, mut sqp, x0, x, u, refs) = off_hover_problem();
+        sqp.linearize(&mut ocp, &x0, &x, &u, &refs);
+        sqp.qp.solve().expect("the QP solves");
+        sqp.rho = 20.0;
+        let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
+        let slope = sqp.model_slope(&ocp, &x, l1);
+        let eps = 1e-6;
+        let d = &sqp.qp.step;
+        let xs: Vec<State> = (0..x.len())
+            .map(|k| std::array::from_fn(|i| x[k][i] + eps * d[x_off(k) + i]))
+            .collect();
+        let us: Vec<Input> = (0..u.len())
+            .map(|k| std::array::from_fn(|i| u[k][i] + eps * d[u_off(k) + i]))
+            .collect();
+        let fd = (sqp.merit(&mut ocp, &x0, &xs, &us, &refs).0 - phi0) / eps;
+        // The defects' part is a good share of it, so a wrong sign there shows.
+        assert!(20.0 * l1 > 0.2 * slope.abs(), "{slope} {l1}");
+        assert!(
+            (slope - fd).abs() <= 1e-3 * slope.abs(),
+            "{slope} against {fd}"
+        );
+    }
+
+    fn line_search_along_a_scaled_step(scale: f64, expected: f64) {
+        let (mut ocp, mut sqp, x0, mut x, mut u, refs) = off_hover_problem();
+        sqp.linearize(&mut ocp, &x0, &x, &u, &refs);
+        sqp.qp.solve().expect("the QP solves");
+        for d in &mut sqp.qp.step {
+            *d *= scale;
+        }
+        let d = sqp.qp.step.clone();
+        let (x_start, u_start) = (x.clone(), u.clone());
+        let along = |a: f64| -> (Vec<State>, Vec<Input>) {
+            let xs = (0..x_start.len())
+                .map(|k| std::array::from_fn(|i| x_start[k][i] + a * d[x_off(k) + i]))
+                .collect();
+            let us = (0..u_start.len())
+                .map(|k| std::array::from_fn(|i| u_start[k][i] + a * d[u_off(k) + i]))
+                .collect();
+            (xs, us)
+        };
+        let m_eq = sqp.qp.m_eq();
+        let lam = sqp.qp.duals[..m_eq]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(lam > 0.0);
+        let alpha = sqp.line_search(&mut ocp, &x0, &refs, &mut x, &mut u);
+        let rho = sqp.rho;
+        assert!(
+            rho >= 1.1 * lam && rho <= 1.1 * lam + 0.01,
+            "ρ = {rho}, ‖λ‖∞ = {lam}"
+        );
+        assert_eq!(alpha, Some(expected), "×{scale}");
+        let (xa, ua) = along(expected);
+        assert!(x
+            .iter()
+            .flatten()
+            .zip(xa.iter().flatten())
+            .all(|(a, b)| (a - b).abs() <= 1e-12));
+        assert!(u
+            .iter()
+            .flatten()
+            .zip(ua.iter().flatten())
+            .all(|(a, b)| (a - b).abs() <= 1e-12));
+        // The Armijo test, from the merit's parts: holds at 1/4, fails at 1/2.
+        let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x_start, &u_start, &refs);
+        let q_d: f64 = sqp.qp.q.iter().zip(&d).map(|(g, di)| g * di).sum();
+        let slope = q_d - rho * l1;
+        assert!(slope < 0.0, "{slope}");
+        let decrease = |ocp: &mut Ocp, a: f64| {
+            let (xs, us) = along(a);
+            sqp.merit(ocp, &x0, &xs, &us, &refs).0 - (phi0 + 1e-4 * a * slope)
+        };
+        assert!(decrease(&mut ocp, expected) <= 0.0);
+        assert!(decrease(&mut ocp, 2.0 * expected) > 0.0);
+    }
+
+    /// The merit is f + ρ‖c‖₁ + ρ_s V: exact in the penalty ρ, each unit of ρ adding one ℓ1
+    /// norm of the defects (a defect of 0.1 m is not 1, so a sum ρ + ‖c‖₁ would not do).
+    #[test]
+    fn the_merit_adds_rho_times_the_l1_defect_to_the_cost() {
+        let (mut ocp, mut sqp, x0, x, u, refs) = off_hover_problem();
         let (l1, _) = ocp.defects(&x0, &x, &u);
         assert!((l1 - 0.26).abs() < 1e-3, "{l1}");
         let f = ocp.cost(&x, &u, &refs).total();
