@@ -325,4 +325,136 @@ mod tests {
         assert_eq!(got, vec![Request::GetInfo, conf]);
         assert!(d.skipped_bytes > 0);
     }
+
+    #[test]
+    fn payload_requests_golden() {
+        // A5 A8 02 | 600 rpm = 0x0258 LE: 58 02 | A5^A8^02^58^02 = 0x55.
+        let rpm = Request::MotorSpeedCtrl { rpm: 600 }.to_bytes();
+        assert_eq!(rpm, [0xA5, 0xA8, 0x02, 0x58, 0x02, 0x55]);
+        // A5 FF 04 | flag 0 as u32 LE | A5^FF^04 = 0x5E.
+        let acc = Request::GetAccBoardFlag { flag: 0 }.to_bytes();
+        assert_eq!(acc, [0xA5, 0xFF, 0x04, 0, 0, 0, 0, 0x5E]);
+        // A5 84 06 | entry 0x71 (µs per sample) as u32 LE | mode 1 as u16 LE | 0x57.
+        let conf = Request::GetLidarConf {
+            entry: 0x71,
+            extra: vec![0x01, 0x00],
+        }
+        .to_bytes();
+        assert_eq!(conf, [0xA5, 0x84, 0x06, 0x71, 0, 0, 0, 0x01, 0x00, 0x57]);
+        // A5 82 05 | mode 3 | flags 0x1234 LE | param 0x5678 LE | 0x29.
+        let dense = Request::ExpressScan {
+            working_mode: 3,
+            flags: 0x1234,
+            param: 0x5678,
+        }
+        .to_bytes();
+        assert_eq!(
+            dense,
+            [0xA5, 0x82, 0x05, 0x03, 0x34, 0x12, 0x78, 0x56, 0x29]
+        );
+        for (r, c) in [
+            (Request::Reset, cmd::RESET),
+            (Request::ForceScan, cmd::FORCE_SCAN),
+            (Request::GetInfo, cmd::GET_INFO),
+            (Request::GetSampleRate, cmd::GET_SAMPLERATE),
+        ] {
+            assert_eq!(r.to_bytes(), [0xA5, c]);
+        }
+    }
+
+    /// Every request the host sends, and commands it does not know, with and without a
+    /// payload.
+    fn every_request() -> Vec<Request> {
+        vec![
+            Request::Stop,
+            Request::Reset,
+            Request::Scan,
+            Request::ForceScan,
+            Request::GetInfo,
+            Request::GetHealth,
+            Request::GetSampleRate,
+            Request::ExpressScan {
+                working_mode: 2,
+                flags: 0xA1B2,
+                param: 0xC3D4,
+            },
+            Request::GetLidarConf {
+                entry: 0x7C01_0203,
+                extra: vec![],
+            },
+            Request::GetLidarConf {
+                entry: 0x71,
+                extra: vec![0x02, 0x01],
+            },
+            Request::MotorSpeedCtrl { rpm: 0x0102 },
+            Request::SetMotorPwm { pwm: 1023 },
+            Request::GetAccBoardFlag { flag: 0x0403_0201 },
+            Request::Other {
+                cmd: 0x30,
+                payload: vec![],
+            },
+            Request::Other {
+                cmd: 0x90,
+                payload: vec![9; MAX_PAYLOAD],
+            },
+        ]
+    }
+
+    #[test]
+    fn every_request_round_trips_whole_or_byte_by_byte() {
+        let all = every_request();
+        let stream: Vec<u8> = all.iter().flat_map(Request::to_bytes).collect();
+        let mut whole = RequestDecoder::new();
+        assert_eq!(whole.feed(&stream), all);
+        let mut bytewise = RequestDecoder::new();
+        let got: Vec<Request> = stream
+            .iter()
+            .flat_map(|b| bytewise.feed(std::slice::from_ref(b)))
+            .collect();
+        assert_eq!(got, all);
+        assert_eq!((whole.skipped_bytes, bytewise.skipped_bytes), (0, 0));
+    }
+
+    #[test]
+    fn a_payload_too_short_for_its_command_is_kept_as_other() {
+        for c in [
+            cmd::EXPRESS_SCAN,
+            cmd::GET_LIDAR_CONF,
+            cmd::MOTOR_SPEED_CTRL,
+            cmd::SET_MOTOR_PWM,
+            cmd::GET_ACC_BOARD_FLAG,
+        ] {
+            let short = match c {
+                cmd::EXPRESS_SCAN => 4,
+                cmd::GET_LIDAR_CONF | cmd::GET_ACC_BOARD_FLAG => 3,
+                _ => 1,
+            };
+            let payload = vec![7; short];
+            let bytes = Request::Other {
+                cmd: c,
+                payload: payload.clone(),
+            }
+            .to_bytes();
+            let got = RequestDecoder::new().feed(&bytes);
+            assert_eq!(got, [Request::Other { cmd: c, payload }], "{c:#04x}");
+        }
+    }
+
+    #[test]
+    fn a_size_past_any_command_s_payload_is_garbage_not_a_wait() {
+        let mut d = RequestDecoder::new();
+        // A size of 33: no request carries that much; the decoder does not wait for it.
+        let mut stream = vec![0xA5, 0x90, (MAX_PAYLOAD + 1) as u8];
+        stream.extend(Request::GetHealth.to_bytes());
+        assert_eq!(d.feed(&stream), [Request::GetHealth]);
+        assert_eq!(d.skipped_bytes, 3);
+        // A payload one byte short of its size waits; the last byte completes it.
+        let pwm = Request::SetMotorPwm { pwm: 5 }.to_bytes();
+        assert!(d.feed(&pwm[..pwm.len() - 1]).is_empty());
+        assert_eq!(
+            d.feed(&pwm[pwm.len() - 1..]),
+            [Request::SetMotorPwm { pwm: 5 }]
+        );
+        assert_eq!(d.skipped_bytes, 3);
+    }
 }
