@@ -510,54 +510,78 @@ mod tests {
         );
     }
 
-    /// A step that lowers the merit, but by only half the sufficient decrease (1e-4 of the
-    /// model's slope), is not taken: the line search halves it. The step is the QP step
-    /// scaled by k, k found by bisection between 1 (far more than enough) and 2.2 (a rise).
-    #[test]
-    fn a_step_that_lowers_the_merit_too_little_is_halved() {
-        // The problem with its QP step ×k, the penalty as the line search sets it.
-        let scaled = |k: f64| {
-            let (mut ocp, mut sqp, x0, x, u, refs) = off_hover_problem();
-            sqp.linearize(&mut ocp, &x0, &x, &u, &refs);
-            sqp.qp.solve().expect("the QP solves");
-            for d in &mut sqp.qp.step {
-                *d *= k;
-            }
-            let m_eq = sqp.qp.m_eq();
-            let lam = sqp.qp.duals[..m_eq]
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()));
-            sqp.rho = 1.1 * lam + 1e-3;
-            (ocp, sqp, x0, x, u, refs)
+    /// The hover problem with its QP step ×k, the penalty as the line search sets it.
+    fn scaled_step(k: f64) -> (Ocp, Sqp, State, Vec<State>, Vec<Input>, Vec<StageRef>) {
+        let (mut ocp, mut sqp, x0, x, u, refs) = off_hover_problem();
+        sqp.linearize(&mut ocp, &x0, &x, &u, &refs);
+        sqp.qp.solve().expect("the QP solves");
+        for d in &mut sqp.qp.step {
+            *d *= k;
+        }
+        let m_eq = sqp.qp.m_eq();
+        let lam = sqp.qp.duals[..m_eq]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        sqp.rho = 1.1 * lam + 1e-3;
+        (ocp, sqp, x0, x, u, refs)
+    }
+
+    /// Along the QP step ×k at step length α: the merit's change, and the sufficient decrease
+    /// 1e-4·α·slope the line search asks for there.
+    fn change_and_sufficient(k: f64, alpha: f64) -> (f64, f64) {
+        let (mut ocp, mut sqp, x0, x, u, refs) = scaled_step(k);
+        let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
+        let slope = sqp.model_slope(&ocp, &x, l1);
+        sqp.trial(alpha, &x, &u);
+        let (tx, tu) = (sqp.trial_x.clone(), sqp.trial_u.clone());
+        let change = sqp.merit(&mut ocp, &x0, &tx, &tu, &refs).0 - phi0;
+        (change, 1e-4 * alpha * slope)
+    }
+
+    /// The scale k in [lo, hi] at which step length α lowers the merit by `frac` of the
+    /// sufficient decrease (bisection; the change rises with k there).
+    fn scale_for(alpha: f64, frac: f64, (mut lo, mut hi): (f64, f64)) -> f64 {
+        let gap = |k: f64| {
+            let (change, sufficient) = change_and_sufficient(k, alpha);
+            change - frac * sufficient
         };
-        // The merit's change at the full step less half the sufficient decrease.
-        let shortfall = |k: f64| {
-            let (mut ocp, mut sqp, x0, x, u, refs) = scaled(k);
-            let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
-            let slope = sqp.model_slope(&ocp, &x, l1);
-            sqp.trial(1.0, &x, &u);
-            let (tx, tu) = (sqp.trial_x.clone(), sqp.trial_u.clone());
-            sqp.merit(&mut ocp, &x0, &tx, &tu, &refs).0 - phi0 - 0.5e-4 * slope
-        };
-        let (mut lo, mut hi) = (1.0, 2.2);
-        assert!(shortfall(lo) < 0.0 && shortfall(hi) > 0.0);
+        assert!(gap(lo) < 0.0 && gap(hi) > 0.0);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if shortfall(mid) < 0.0 {
+            if gap(mid) < 0.0 {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
-        let (mut ocp, mut sqp, x0, mut x, mut u, refs) = scaled(lo);
-        let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
-        let slope = sqp.model_slope(&ocp, &x, l1);
-        assert!(slope < 0.0);
-        sqp.trial(1.0, &x, &u);
-        let (tx, tu) = (sqp.trial_x.clone(), sqp.trial_u.clone());
-        let fall = sqp.merit(&mut ocp, &x0, &tx, &tu, &refs).0 - phi0;
-        // It does lower the merit, by less than the sufficient decrease.
-        assert!(fall < 0.0 && fall > 1e-4 * slope, "{fall} against {slope}");
+        lo
+    }
+
+    /// A step whose merit falls, but by only half the sufficient decrease (1e-4 of the
+    /// model's slope), is not taken: the line search halves it. The step is the QP step
+    /// scaled by k, k found by bisection between 1 (far more than enough) and 2.2 (a rise).
+    #[test]
+    fn a_step_that_lowers_the_merit_too_little_is_halved() {
+        let k = scale_for(1.0, 0.5, (1.0, 2.2));
+        let (change, sufficient) = change_and_sufficient(k, 1.0);
+        assert!(
+            change < 0.0 && change > sufficient,
+            "{change} against {sufficient}"
+        );
+        let (mut ocp, mut sqp, x0, mut x, mut u, refs) = scaled_step(k);
+        let alpha = sqp.line_search(&mut ocp, &x0, &refs, &mut x, &mut u);
+        assert_eq!(alpha, Some(0.5));
+    }
+
+    /// The sufficient decrease shrinks with the step length (1e-4·α·slope): after the full
+    /// step raised the merit, a halved step that lowers it by twice what α = 1/2 asks for is
+    /// taken (a 1e-4·slope/α would ask for four times as much).
+    #[test]
+    fn the_sufficient_decrease_shrinks_with_the_step_length() {
+        let k = scale_for(0.5, 2.0, (2.0, 4.4));
+        let (full, _) = change_and_sufficient(k, 1.0);
+        assert!(full > 0.0, "{full}");
+        let (mut ocp, mut sqp, x0, mut x, mut u, refs) = scaled_step(k);
         let alpha = sqp.line_search(&mut ocp, &x0, &refs, &mut x, &mut u);
         assert_eq!(alpha, Some(0.5));
     }
