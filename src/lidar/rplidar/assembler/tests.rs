@@ -194,3 +194,23 @@ fn a_corrupted_byte_stream_gives_only_whole_revolutions() {
     );
     assert!(a.stats.implausible_nodes > 100, "{:?}", a.stats);
 }
+
+#[test]
+fn a_node_past_a_full_turn_is_dropped_and_counted_and_the_turn_stays_whole() {
+    let mut a = RevolutionAssembler::with_limits(loose());
+    let mut stream = turns(360, 2);
+    // Angles of 360° and more cannot come from the device: two of them, mid-turn.
+    let past = |q6: u16| Node {
+        angle_q6: q6,
+        dist_q2: 4 * 7777,
+        quality: 10,
+        start: false,
+    };
+    stream.insert(100, past(FULL_TURN_Q6));
+    stream.insert(200, past(u16::MAX));
+    let scans = feed(&mut a, &stream);
+    assert_eq!(a.stats.implausible_nodes, 2);
+    assert_eq!(scans.len(), 1);
+    assert_eq!(scans[0].ranges_m.len(), 360);
+    assert!(scans[0].ranges_m.iter().all(|r| (r - 7.777).abs() > 1e-9));
+}
