@@ -149,8 +149,13 @@ impl RevolutionAssembler {
             return None;
         };
         let step = fwd(last.angle_q6, node.angle_q6);
-        if u32::from(FULL_TURN_Q6) - step <= JITTER_Q6 {
-            // A hair behind the last (interpolated capsule angles): same place, no progress.
+        let back = u32::from(FULL_TURN_Q6) - step;
+        if back <= JITTER_Q6 {
+            // A hair behind the last (interpolated capsule angles): the same place. Its step
+            // back comes off the progress, which the next node's step from here adds again:
+            // counted as no progress instead, every such node made the revolution look longer
+            // than its angles, and it closed early, its last degrees left to the next one.
+            self.progress_q6 = self.progress_q6.saturating_sub(back);
             return self.advance(node, 0, stamp_s);
         }
         if step <= self.limits.max_gap_q6 {

@@ -214,3 +214,28 @@ fn a_node_past_a_full_turn_is_dropped_and_counted_and_the_turn_stays_whole() {
     assert_eq!(scans[0].ranges_m.len(), 360);
     assert!(scans[0].ranges_m.iter().all(|r| (r - 7.777).abs() > 1e-9));
 }
+
+/// Jitter must not add up: counted as no progress, 36 nodes 0.25° behind made a turn's
+/// angles look 9° longer, and each revolution closed 9° early.
+#[test]
+fn a_node_a_hair_behind_the_last_is_jitter_kept_in_place_not_disorder() {
+    let mut a = RevolutionAssembler::with_limits(loose());
+    let mut stream = turns(360, 3);
+    // Every tenth node 0.25° behind the one before it (interpolated capsule angles).
+    for k in (5..stream.len()).step_by(10) {
+        let prev = stream[k - 1].angle_q6;
+        stream[k].angle_q6 = (prev + FULL_TURN_Q6 - 16) % FULL_TURN_Q6;
+    }
+    let scans = feed(&mut a, &stream);
+    assert_eq!(a.stats.implausible_nodes, 0, "{:?}", a.stats);
+    // Two whole turns, each closed by the next turn's start and flag, none early.
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    assert_eq!(a.stats.stray_start_flags, 0, "{:?}", a.stats);
+    for s in &scans {
+        assert_eq!(s.ranges_m.len(), 360);
+        assert_eq!(
+            s.ranges_m[0], 1.0,
+            "a revolution starts at the turn's first node"
+        );
+    }
+}
