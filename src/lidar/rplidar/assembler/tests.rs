@@ -239,3 +239,33 @@ fn a_node_a_hair_behind_the_last_is_jitter_kept_in_place_not_disorder() {
         );
     }
 }
+
+#[test]
+fn far_phantoms_that_do_not_follow_each_other_are_each_dropped_and_counted() {
+    // GIVEN a clean turn with two far phantoms in a row, 180° and 40° apart from each other
+    let clean = turns(360, 2);
+    let mut stream = clean[..100].to_vec();
+    stream.push(node(280.0, 110, false));
+    stream.push(node(320.0, 110, false));
+    stream.extend_from_slice(&clean[100..]);
+    stream.push(node(0.5, 1000, true));
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    assert_eq!(a.stats.implausible_nodes, 2, "{:?}", a.stats);
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    assert!(scans.iter().all(|s| s.ranges_m.iter().all(|&r| r >= 1.0)));
+}
+
+#[test]
+fn a_jump_is_taken_on_its_eighth_node_in_a_row() {
+    let mut a = RevolutionAssembler::new();
+    let clean = turns(360, 1);
+    feed(&mut a, &clean[..100]);
+    // Nodes 1° apart from 200° on: the eighth makes the jump real.
+    for i in 0..RESYNC {
+        assert!(a.push(&node(200.0 + i as f64, 3000, false), 1.0).is_none());
+        let taken = a.pending.is_empty();
+        assert_eq!(taken, i + 1 == RESYNC, "after {} nodes", i + 1);
+    }
+    assert_eq!(a.nodes.last().map(|n| n.angle_q6), Some(207 * 64));
+}
