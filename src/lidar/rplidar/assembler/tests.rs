@@ -269,3 +269,57 @@ fn a_jump_is_taken_on_its_eighth_node_in_a_row() {
     }
     assert_eq!(a.nodes.last().map(|n| n.angle_q6), Some(207 * 64));
 }
+
+#[test]
+fn a_phantom_right_after_a_revolution_s_first_node_is_the_outlier() {
+    // GIVEN a turn whose second node is a phantom 5° ahead, the third back at 1°
+    let clean = turns(360, 2);
+    let mut stream = vec![clean[0]];
+    stream.push(node(5.0, 110, false));
+    stream.extend_from_slice(&clean[1..]);
+    stream.push(node(0.5, 1000, true));
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    assert_eq!(a.stats.implausible_nodes, 1, "{:?}", a.stats);
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    assert_eq!(scans[0].ranges_m.len(), 360);
+    assert!(
+        scans[0].ranges_m.iter().all(|&r| r >= 1.0),
+        "the phantom got through"
+    );
+}
+
+#[test]
+fn a_start_flag_with_the_wrap_closes_a_turn_just_short_of_full() {
+    // GIVEN revolutions flagged at 2°, nodes 1° apart to 354°, the next flag at 1°
+    let turn = |first: f64| -> Vec<Node> {
+        (0..353)
+            .map(|i| node(first + i as f64, 1000 + i, i == 0))
+            .collect()
+    };
+    let mut stream = turn(2.0);
+    stream.extend(turn(1.0));
+    stream.extend(turn(1.0));
+    let mut a = RevolutionAssembler::with_limits(Integrity::new(100, 10.0));
+    let scans = feed(&mut a, &stream);
+    // The flag at 1° closes the first (352° of progress, within the 10° gap of the turn).
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    assert_eq!(scans[0].ranges_m.len(), 353);
+    assert!((scans[0].angles_rad[0] - 2f64.to_radians()).abs() < 1e-9);
+    assert!((scans[1].angles_rad[0] - 1f64.to_radians()).abs() < 1e-9);
+    assert_eq!(a.stats.stray_start_flags, 0, "{:?}", a.stats);
+}
+
+#[test]
+fn a_start_flag_on_a_jittered_node_mid_turn_is_stray() {
+    let mut stream = turns(360, 3);
+    // A node 0.25° behind the one before it, flagged, half-way round the second turn.
+    let prev = stream[539].angle_q6;
+    stream[540].angle_q6 = prev - 16;
+    stream[540].start = true;
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &stream);
+    assert_eq!(scans.len(), 2, "{:?}", a.stats);
+    assert!(scans.iter().all(|s| s.ranges_m.len() == 360));
+    assert_eq!(a.stats.stray_start_flags, 1, "{:?}", a.stats);
+}
