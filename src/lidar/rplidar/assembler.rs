@@ -256,11 +256,9 @@ impl RevolutionAssembler {
             (Some(a), Some(b)) => fwd(b.angle_q6, a.angle_q6),
             _ => 0,
         };
-        let closing = if u32::from(FULL_TURN_Q6) - closing <= JITTER_Q6 {
-            0
-        } else {
-            closing
-        };
+        // The progress is exact, jitter included, and a revolution closes once it covers the
+        // turn, so its last node never lies past its first: the closing step needs no jitter
+        // allowance (one would read a revolution of almost no progress as closed).
         let step = |a: &Node, b: &Node| {
             let f = fwd(a.angle_q6, b.angle_q6);
             if u32::from(FULL_TURN_Q6) - f <= JITTER_Q6 {

@@ -323,3 +323,37 @@ fn a_start_flag_on_a_jittered_node_mid_turn_is_stray() {
     assert!(scans.iter().all(|s| s.ranges_m.len() == 360));
     assert_eq!(a.stats.stray_start_flags, 1, "{:?}", a.stats);
 }
+
+#[test]
+fn a_turn_missing_its_last_degrees_is_rejected_for_its_closing_gap() {
+    // GIVEN turns whose nodes stop at 339°, each closed by the next turn's 0°
+    let tail_less = |turns_n: usize| -> Vec<Node> {
+        turns(360, turns_n)
+            .into_iter()
+            .filter(|n| n.angle_q6 < 340 * 64)
+            .collect()
+    };
+    let mut a = RevolutionAssembler::new();
+    let scans = feed(&mut a, &tail_less(3));
+    // The 21° from the last node round to the first would read as free space.
+    assert!(scans.is_empty(), "{:?}", a.stats);
+    assert_eq!(a.stats.gaps, 2, "{:?}", a.stats);
+    assert_eq!(a.stats.revolutions, 0);
+    assert_eq!(a.take_rejection(), Some(Rejection::Gap { gap_deg: 21.0 }));
+}
+
+#[test]
+fn a_reset_drops_the_revolution_in_progress_and_waits_for_a_start_flag() {
+    let clean = turns(360, 3);
+    let mut a = RevolutionAssembler::with_limits(loose());
+    // Half a turn, then a reconnect: the other half and the next turns.
+    feed(&mut a, &clean[..180]);
+    a.reset();
+    let scans = feed(&mut a, &clean[180..]);
+    // The second half of the first turn comes before any start flag: it is dropped, not
+    // joined to the half before the reset.
+    assert_eq!(scans.len(), 1, "{:?}", a.stats);
+    assert_eq!(scans[0].ranges_m[0], 1.0);
+    assert_eq!(scans[0].ranges_m.len(), 360);
+    assert_eq!(a.stats.revolutions, 1);
+}
