@@ -357,3 +357,24 @@ fn a_reset_drops_the_revolution_in_progress_and_waits_for_a_start_flag() {
     assert_eq!(scans[0].ranges_m.len(), 360);
     assert_eq!(a.stats.revolutions, 1);
 }
+
+#[test]
+fn a_stalled_head_overflows_the_revolution_and_is_counted() {
+    // GIVEN a start, then a head stalled at 90°: the same angle for 1.2 revolutions' worth
+    // of the largest one kept
+    let mut stream = vec![node(0.0, 1000, true)];
+    stream.extend(std::iter::repeat_n(
+        node(90.0, 1000, false),
+        MAX_NODES_PER_REVOLUTION * 6 / 5,
+    ));
+    let mut a = RevolutionAssembler::with_limits(loose());
+    assert!(feed(&mut a, &stream).is_empty());
+    assert_eq!(a.stats.overflows, 1, "{:?}", a.stats);
+    assert_eq!(a.stats.revolutions, 0);
+    // What is kept after the overflow is a new revolution in progress, not the old one.
+    assert!(
+        a.nodes.len() < MAX_NODES_PER_REVOLUTION / 4,
+        "{}",
+        a.nodes.len()
+    );
+}
