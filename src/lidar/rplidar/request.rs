@@ -443,11 +443,14 @@ mod tests {
     #[test]
     fn a_size_past_any_command_s_payload_is_garbage_not_a_wait() {
         let mut d = RequestDecoder::new();
-        // A size of 33: no request carries that much; the decoder does not wait for it.
+        // Sizes of 33 and 255: no request carries that much; the decoder does not wait for
+        // them.
         let mut stream = vec![0xA5, 0x90, (MAX_PAYLOAD + 1) as u8];
         stream.extend(Request::GetHealth.to_bytes());
-        assert_eq!(d.feed(&stream), [Request::GetHealth]);
-        assert_eq!(d.skipped_bytes, 3);
+        stream.extend([0xA5, 0x90, 0xFF]);
+        stream.extend(Request::GetHealth.to_bytes());
+        assert_eq!(d.feed(&stream), [Request::GetHealth, Request::GetHealth]);
+        assert_eq!(d.skipped_bytes, 6);
         // A payload one byte short of its size waits; the last byte completes it.
         let pwm = Request::SetMotorPwm { pwm: 5 }.to_bytes();
         assert!(d.feed(&pwm[..pwm.len() - 1]).is_empty());
@@ -455,6 +458,6 @@ mod tests {
             d.feed(&pwm[pwm.len() - 1..]),
             [Request::SetMotorPwm { pwm: 5 }]
         );
-        assert_eq!(d.skipped_bytes, 3);
+        assert_eq!(d.skipped_bytes, 6);
     }
 }
