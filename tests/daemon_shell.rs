@@ -135,23 +135,8 @@ fn fly(
             }
         })
     });
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
     let ep = Endpoint::UdpOut(ap_addr.to_string());
-    let (transport, peer) = rt.block_on(Transport::open(&ep)).unwrap();
-    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), scans).collect());
-    let parts = Parts {
-        transport,
-        peer,
-        lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
-        planner: PlannerThread::spawn(worker).unwrap(),
-        recorder: recorder.map(|r| RecorderThread::spawn(r).unwrap()),
-        live: None,
-    };
-    let opts = Options { epoch, duration_s };
-    let totals = rt.block_on(shell::run(cfg, parts, opts)).unwrap();
+    let totals = run_shell(cfg, &ep, worker, recorder, scans, (epoch, duration_s));
     done.store(true, Ordering::Relaxed);
     // Let the released mode reach the autopilot.
     let until = Instant::now() + Duration::from_secs(2);
@@ -165,6 +150,33 @@ fn fly(
     }
     eprintln!("{totals:?}");
     (totals, seen)
+}
+
+/// The shell on its own runtime, its MAVLink on `ep`, `scans` revolutions of the open room.
+fn run_shell(
+    cfg: &Config,
+    ep: &Endpoint,
+    worker: impl PlanWorker,
+    recorder: Option<Box<dyn RecordSink>>,
+    scans: usize,
+    (epoch, duration_s): (Instant, Option<f64>),
+) -> Totals {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let (transport, peer) = rt.block_on(Transport::open(ep)).unwrap();
+    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), scans).collect());
+    let parts = Parts {
+        transport,
+        peer,
+        lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
+        planner: PlannerThread::spawn(worker).unwrap(),
+        recorder: recorder.map(|r| RecorderThread::spawn(r).unwrap()),
+        live: None,
+    };
+    let opts = Options { epoch, duration_s };
+    rt.block_on(shell::run(cfg, parts, opts)).unwrap()
 }
 
 /// The link may request OFFBOARD and arm: the tests fly plans.
@@ -478,27 +490,9 @@ fn an_autopilot_that_is_not_up_yet_is_waited_for_not_a_fault() {
     let addr = closed.local_addr().unwrap();
     drop(closed);
     let cfg = flying_config();
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    let epoch = Instant::now();
     let ep = Endpoint::UdpOut(addr.to_string());
-    let (transport, peer) = rt.block_on(Transport::open(&ep)).unwrap();
-    let scans = ScanStream::Buffered(std::iter::repeat_n(open_room(), 100).collect());
-    let parts = Parts {
-        transport,
-        peer,
-        lidar: LidarFeed::spawn(scans, cfg.lidar.clone(), "test".into(), epoch).unwrap(),
-        planner: PlannerThread::spawn(PlanStage::new(&cfg, &cfg, None)).unwrap(),
-        recorder: None,
-        live: None,
-    };
-    let opts = Options {
-        epoch,
-        duration_s: Some(3.0),
-    };
-    let totals = rt.block_on(shell::run(&cfg, parts, opts)).unwrap();
+    let worker = PlanStage::new(&cfg, &cfg, None);
+    let totals = run_shell(&cfg, &ep, worker, None, 100, (Instant::now(), Some(3.0)));
     assert!(totals.fault.is_none(), "{totals:?}");
     assert_eq!(totals.final_phase, "WaitingForAutopilot", "{totals:?}");
     assert_eq!(totals.cycles, 0, "{totals:?}");

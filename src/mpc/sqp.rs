@@ -483,6 +483,25 @@ mod tests {
         }
     }
 
+    /// The iterate (x, u) moved by `a` along the step `d`.
+    fn along(x: &[State], u: &[Input], d: &[f64], a: f64) -> (Vec<State>, Vec<Input>) {
+        let xs = (0..x.len())
+            .map(|k| std::array::from_fn(|i| x[k][i] + a * d[x_off(k) + i]))
+            .collect();
+        let us = (0..u.len())
+            .map(|k| std::array::from_fn(|i| u[k][i] + a * d[u_off(k) + i]))
+            .collect();
+        (xs, us)
+    }
+
+    /// ‖λ‖∞ of the last QP's dynamics multipliers.
+    fn largest_dynamics_multiplier(sqp: &Sqp) -> f64 {
+        let m_eq = sqp.qp.m_eq();
+        sqp.qp.duals[..m_eq]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
     /// The merit's slope the line search is given is its directional derivative along the QP
     /// step, ∇f·Δz − ρ‖c‖₁ (no segment: V = 0), to a finite difference's precision.
     #[test]
@@ -494,13 +513,7 @@ mod tests {
         let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x, &u, &refs);
         let slope = sqp.model_slope(&ocp, &x, l1);
         let eps = 1e-6;
-        let d = &sqp.qp.step;
-        let xs: Vec<State> = (0..x.len())
-            .map(|k| std::array::from_fn(|i| x[k][i] + eps * d[x_off(k) + i]))
-            .collect();
-        let us: Vec<Input> = (0..u.len())
-            .map(|k| std::array::from_fn(|i| u[k][i] + eps * d[u_off(k) + i]))
-            .collect();
+        let (xs, us) = along(&x, &u, &sqp.qp.step, eps);
         let fd = (sqp.merit(&mut ocp, &x0, &xs, &us, &refs).0 - phi0) / eps;
         // The defects' part is a good share of it, so a wrong sign there shows.
         assert!(20.0 * l1 > 0.2 * slope.abs(), "{slope} {l1}");
@@ -518,11 +531,7 @@ mod tests {
         for d in &mut sqp.qp.step {
             *d *= k;
         }
-        let m_eq = sqp.qp.m_eq();
-        let lam = sqp.qp.duals[..m_eq]
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        sqp.rho = 1.1 * lam + 1e-3;
+        sqp.rho = 1.1 * largest_dynamics_multiplier(&sqp) + 1e-3;
         (ocp, sqp, x0, x, u, refs)
     }
 
@@ -595,19 +604,7 @@ mod tests {
         }
         let d = sqp.qp.step.clone();
         let (x_start, u_start) = (x.clone(), u.clone());
-        let along = |a: f64| -> (Vec<State>, Vec<Input>) {
-            let xs = (0..x_start.len())
-                .map(|k| std::array::from_fn(|i| x_start[k][i] + a * d[x_off(k) + i]))
-                .collect();
-            let us = (0..u_start.len())
-                .map(|k| std::array::from_fn(|i| u_start[k][i] + a * d[u_off(k) + i]))
-                .collect();
-            (xs, us)
-        };
-        let m_eq = sqp.qp.m_eq();
-        let lam = sqp.qp.duals[..m_eq]
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let lam = largest_dynamics_multiplier(&sqp);
         assert!(lam > 0.0);
         let alpha = sqp.line_search(&mut ocp, &x0, &refs, &mut x, &mut u);
         let rho = sqp.rho;
@@ -616,7 +613,7 @@ mod tests {
             "ρ = {rho}, ‖λ‖∞ = {lam}"
         );
         assert_eq!(alpha, Some(expected), "×{scale}");
-        let (xa, ua) = along(expected);
+        let (xa, ua) = along(&x_start, &u_start, &d, expected);
         assert!(x
             .iter()
             .flatten()
@@ -627,13 +624,13 @@ mod tests {
             .flatten()
             .zip(ua.iter().flatten())
             .all(|(a, b)| (a - b).abs() <= 1e-12));
-        // The Armijo test, from the merit's parts: holds at 1/4, fails at 1/2.
+        // The Armijo test, from the merit's parts: holds at the step taken, fails at twice it.
         let (phi0, l1) = sqp.merit(&mut ocp, &x0, &x_start, &u_start, &refs);
         let q_d: f64 = sqp.qp.q.iter().zip(&d).map(|(g, di)| g * di).sum();
         let slope = q_d - rho * l1;
         assert!(slope < 0.0, "{slope}");
         let decrease = |ocp: &mut Ocp, a: f64| {
-            let (xs, us) = along(a);
+            let (xs, us) = along(&x_start, &u_start, &d, a);
             sqp.merit(ocp, &x0, &xs, &us, &refs).0 - (phi0 + 1e-4 * a * slope)
         };
         assert!(decrease(&mut ocp, expected) <= 0.0);
