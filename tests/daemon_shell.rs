@@ -197,14 +197,7 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
     };
     let (totals, seen) = fly(&cfg, worker, None, 600, (Instant::now(), None));
     let s = seen.lock().unwrap();
-    assert!(
-        totals
-            .fault
-            .as_deref()
-            .is_some_and(|f| f.contains("planner")),
-        "{totals:?}"
-    );
-    let held = s.fault_hold_s.expect("no HOLD (daemon fault) STATUSTEXT");
+    let held = assert_fault_held_and_released(&totals, &s, "planner");
     let after: Vec<f32> = s
         .setpoints
         .iter()
@@ -215,11 +208,21 @@ fn a_panic_in_the_planner_holds_the_vehicle_then_ends_the_run_with_a_fault() {
         !after.is_empty() && after.iter().all(|v| *v == 0.0),
         "held at rest: {after:?}"
     );
+}
+
+/// The run ended with a fault naming `what`, the autopilot was told of the hold, then
+/// released to AUTO.LOITER; returns when the hold's STATUSTEXT arrived.
+fn assert_fault_held_and_released(totals: &Totals, s: &Seen, what: &str) -> f64 {
+    assert!(
+        totals.fault.as_deref().is_some_and(|f| f.contains(what)),
+        "{totals:?}"
+    );
     assert_eq!(
         s.main_mode,
         codec::PX4_MAIN_MODE_AUTO,
         "released to AUTO.LOITER"
     );
+    s.fault_hold_s.expect("no HOLD (daemon fault) STATUSTEXT")
 }
 
 /// What the shell handed the planner, per job.
@@ -461,24 +464,8 @@ fn a_recorder_that_dies_mid_flight_holds_the_vehicle_and_ends_the_run() {
     let (worker, _) = Recording::new(&cfg, usize::MAX, 0.0, epoch);
     let (sink, recorded) = Counting::sink(20);
     let (totals, seen) = fly(&cfg, worker, Some(sink), 600, (epoch, None));
-    assert!(
-        totals
-            .fault
-            .as_deref()
-            .is_some_and(|f| f.contains("recorder")),
-        "{totals:?}"
-    );
     assert_eq!(*recorded.lock().unwrap(), 20);
-    let s = seen.lock().unwrap();
-    assert!(
-        s.fault_hold_s.is_some(),
-        "no HOLD (daemon fault) STATUSTEXT"
-    );
-    assert_eq!(
-        s.main_mode,
-        codec::PX4_MAIN_MODE_AUTO,
-        "released to AUTO.LOITER"
-    );
+    assert_fault_held_and_released(&totals, &seen.lock().unwrap(), "recorder");
 }
 
 /// `udpout:` to an autopilot that is not up yet (nobody on the port, which answers the
