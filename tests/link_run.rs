@@ -7,8 +7,9 @@
 //! it must reconnect and fly plans again; SIGTERM then stops it cleanly, releasing the
 //! autopilot to AUTO.LOITER. The test follows the daemon's log line by line, so it waits for
 //! events, not for time; `--duration 90` bounds it if an event never comes. Times are printed,
-//! not asserted. Last, the serial transport alone: a line whose far end closes is an error,
-//! and a dropped transport lets its line go.
+//! not asserted. Then the serial transport alone: a line whose far end closes is an error,
+//! and a dropped transport lets its line go. Last, a second signal while the daemon is stopping
+//! ends it at once, even when its flight record cannot be written.
 
 use mavlink::dialects::common::MavMessage;
 use morphoplan::config::Config;
@@ -472,4 +473,90 @@ fn dropping_the_serial_transport_releases_the_line() {
         closed,
         "the line is still held open 10 s after the transport was dropped"
     );
+}
+
+/// A stop that cannot finish: the flight record is a FIFO whose buffer this test fills and
+/// never reads, so closing the record blocks for ever. The first SIGINT starts the stop; the
+/// second must end the process at once with exit 130. A watchdog kills it after 60 s, which
+/// fails the test: the signal was swallowed.
+#[test]
+fn a_second_signal_while_stopping_exits_at_once_even_with_the_record_stuck() {
+    use std::ffi::CString;
+    use std::os::unix::fs::OpenOptionsExt;
+    let dir = std::env::temp_dir().join(format!("morphoplan-sig2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("record.mcap");
+    let c_path = CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c_path.as_ptr(), 0o600) }, 0, "mkfifo");
+    // Read and write, non-blocking: a reader is there, so the daemon's open for writing does
+    // not wait, and this end can fill the buffer without blocking.
+    let mut pipe = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(&fifo)
+        .unwrap();
+    let mut child = bin()
+        .args(["run", "--lidar", SCAN, "--mavlink", "udpin:127.0.0.1:0"])
+        .args(["--record", fifo.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let watchdog = std::thread::spawn(move || {
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(100));
+            if Command::new("kill")
+                .args(["-0", &pid.to_string()])
+                .status()
+                .is_ok_and(|s| !s.success())
+            {
+                return;
+            }
+        }
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    });
+    let sigint = || {
+        let ok = Command::new("kill")
+            .args(["-INT", &pid.to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    };
+    let mut log = String::new();
+    let mut filled = 0usize;
+    for line in BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        log.push_str(&line);
+        log.push('\n');
+        // The record's header was written before the banner, and the signal handlers are in
+        // place once the loop prints its first status line: fill the FIFO, then stop.
+        if line.contains("  setpoints ") && filled == 0 {
+            let chunk = [0u8; 4096];
+            loop {
+                match pipe.write(&chunk) {
+                    Ok(n) => filled += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+                    Err(e) => panic!("filling the FIFO: {e}"),
+                }
+            }
+            sigint();
+        }
+        if line.contains("stopping (SIGINT)") {
+            sigint();
+        }
+    }
+    let status = child.wait().unwrap();
+    watchdog.join().unwrap();
+    drop(pipe);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(filled > 0, "the FIFO took nothing:\n{log}");
+    assert!(log.contains("stopping (SIGINT)"), "{log}");
+    assert_eq!(status.code(), Some(130), "{status:?}\n{log}");
+    assert!(log.contains("second signal: exiting now"), "{log}");
 }

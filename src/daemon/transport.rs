@@ -123,10 +123,9 @@ impl Transport {
     pub async fn recv(&mut self) -> Result<Incoming, TransportError> {
         match self {
             Transport::Udp { socket, buf } => loop {
-                match socket.recv_from(buf).await {
-                    Ok((n, from)) => return Ok(Incoming::Datagram(buf[..n].to_vec(), from)),
-                    Err(e) if transient(&e) => continue,
-                    Err(e) => return Err(e.into()),
+                let r = socket.recv_from(buf).await;
+                if let Some(arrival) = received(r, buf) {
+                    return arrival;
                 }
             },
             Transport::Serial { path, rx, .. } => match rx.recv().await {
@@ -151,11 +150,7 @@ impl Transport {
         match self {
             Transport::Udp { socket, .. } => {
                 let Some(to) = to else { return Ok(()) };
-                match socket.send_to(frame, to).await {
-                    Ok(_) => Ok(()),
-                    Err(e) if transient(&e) => Ok(()),
-                    Err(e) => Err(e.into()),
-                }
+                sent(socket.send_to(frame, to).await)
             }
             Transport::Serial { path, tx, .. } => {
                 tx.send(frame.to_vec())
@@ -173,6 +168,50 @@ impl Drop for Transport {
         if let Transport::Serial { stop, .. } = self {
             stop.store(true, Ordering::Relaxed);
         }
+    }
+}
+
+/// What one UDP receive comes to: the datagram, an error that ends the transport, or `None`
+/// to receive again after a transient error (see [`transient`]).
+fn received(
+    r: std::io::Result<(usize, SocketAddr)>,
+    buf: &[u8],
+) -> Option<Result<Incoming, TransportError>> {
+    match r {
+        Ok((n, from)) => Some(Ok(Incoming::Datagram(buf[..n].to_vec(), from))),
+        Err(e) if transient(&e) => None,
+        Err(e) => Some(Err(e.into())),
+    }
+}
+
+/// What one UDP send comes to: a transient error drops the datagram, as UDP may.
+fn sent(r: std::io::Result<usize>) -> Result<(), TransportError> {
+    match r {
+        Ok(_) => Ok(()),
+        Err(e) if transient(&e) => Ok(()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// What one read of the serial line comes to.
+#[derive(Debug)]
+enum SerialRead {
+    /// Nothing within the read timeout, or a read cut short by a signal: read again.
+    Again,
+    /// Bytes of the stream.
+    Bytes(Vec<u8>),
+    /// The line is gone (end of file, or an error): reading stops.
+    End(std::io::Error),
+}
+
+fn serial_read(r: std::io::Result<usize>, buf: &[u8]) -> SerialRead {
+    match r {
+        Ok(0) => SerialRead::End(ErrorKind::UnexpectedEof.into()),
+        Ok(n) => SerialRead::Bytes(buf[..n].to_vec()),
+        Err(e) if matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::Interrupted) => {
+            SerialRead::Again
+        }
+        Err(e) => SerialRead::End(e),
     }
 }
 
@@ -196,16 +235,18 @@ fn open_serial(path: &str, baud: u32) -> Result<Transport, TransportError> {
         .spawn(move || {
             let mut buf = vec![0u8; 4096];
             while !flag.load(Ordering::Relaxed) {
-                let r = match reader.read(&mut buf) {
-                    Ok(0) => Err(ErrorKind::UnexpectedEof.into()),
-                    Ok(n) => Ok(buf[..n].to_vec()),
-                    Err(e) if e.kind() == ErrorKind::TimedOut => continue,
-                    Err(e) if e.kind() == ErrorKind::Interrupted => continue,
-                    Err(e) => Err(e),
-                };
-                let failed = r.is_err();
-                if in_tx.blocking_send(r).is_err() || failed {
-                    break;
+                match serial_read(reader.read(&mut buf), &buf) {
+                    SerialRead::Again => {}
+                    SerialRead::Bytes(b) => {
+                        if in_tx.blocking_send(Ok(b)).is_err() {
+                            break;
+                        }
+                    }
+                    // The error is the line's end: sent once, then the thread is done.
+                    SerialRead::End(e) => {
+                        let _ = in_tx.blocking_send(Err(e));
+                        break;
+                    }
                 }
             }
         })?;
@@ -225,4 +266,72 @@ fn open_serial(path: &str, baud: u32) -> Result<Transport, TransportError> {
         tx: out_tx,
         stop,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Error;
+
+    const FROM: &str = "127.0.0.1:14550";
+
+    #[test]
+    fn a_datagram_is_delivered_with_its_sender_and_only_its_bytes() {
+        let from: SocketAddr = FROM.parse().unwrap();
+        match received(Ok((3, from)), &[1, 2, 3, 4, 5]) {
+            Some(Ok(Incoming::Datagram(b, f))) => assert_eq!((b, f), (vec![1, 2, 3], from)),
+            _ => panic!("not the datagram"),
+        }
+    }
+
+    #[test]
+    fn transient_udp_errors_are_received_again_and_dropped_on_send() {
+        for kind in [
+            ErrorKind::WouldBlock,
+            ErrorKind::ConnectionRefused,
+            ErrorKind::Interrupted,
+        ] {
+            assert!(received(Err(kind.into()), &[]).is_none(), "{kind:?}");
+            assert!(sent(Err(kind.into())).is_ok(), "{kind:?}");
+        }
+        assert!(sent(Ok(12)).is_ok());
+    }
+
+    #[test]
+    fn other_udp_errors_end_the_transport_with_the_os_error() {
+        for kind in [ErrorKind::PermissionDenied, ErrorKind::AddrNotAvailable] {
+            match received(Err(kind.into()), &[]) {
+                Some(Err(TransportError::Io(e))) => assert_eq!(e.kind(), kind),
+                _ => panic!("{kind:?} received again"),
+            }
+            match sent(Err(kind.into())) {
+                Err(TransportError::Io(e)) => assert_eq!(e.kind(), kind),
+                r => panic!("{kind:?} sent: {r:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_quiet_or_interrupted_serial_read_is_read_again() {
+        for kind in [ErrorKind::TimedOut, ErrorKind::Interrupted] {
+            let r = serial_read(Err(kind.into()), &[]);
+            assert!(matches!(r, SerialRead::Again), "{kind:?}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn serial_bytes_are_delivered_and_the_end_of_the_line_is_an_error() {
+        match serial_read(Ok(2), &[7, 8, 9]) {
+            SerialRead::Bytes(b) => assert_eq!(b, [7, 8]),
+            r => panic!("{r:?}"),
+        }
+        match serial_read(Ok(0), &[7, 8, 9]) {
+            SerialRead::End(e) => assert_eq!(e.kind(), ErrorKind::UnexpectedEof),
+            r => panic!("{r:?}"),
+        }
+        match serial_read(Err(Error::from_raw_os_error(5)), &[]) {
+            SerialRead::End(e) => assert_eq!(e.raw_os_error(), Some(5)),
+            r => panic!("{r:?}"),
+        }
+    }
 }
