@@ -760,3 +760,64 @@ fn the_cycle_interior_point_budget_stops_the_solve_where_the_next_qp_would_not_f
     let unbudgeted = plan(&mut Planner::new(&cfg), x0, &segs, &wps, 0.0);
     assert_eq!(unbudgeted.qp_iterations, free.qp_iterations);
 }
+
+#[test]
+fn the_speed_bound_holds_every_planned_node_to_it_on_each_axis() {
+    // GIVEN the vehicle at rest 1.5 m east of a straight reference north, with its goal 3 m
+    // ahead: unbounded, the plan hurries back to the path and on to the goal
+    let wps = [[0.0, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let x0 = hover_state([0.0, 1.5, -1.2], 0.0);
+    let fastest = |o: &PlannerOutput| {
+        o.plan.x[1..]
+            .iter()
+            .map(|x| x[ix::VN].abs().max(x[ix::VE].abs()))
+            .fold(0.0, f64::max)
+    };
+    let mut cfg = config(25);
+    let free = plan(&mut Planner::new(&cfg), x0, &[], &wps, 0.0);
+    assert!(free.status.is_success(), "{:?}", free.status);
+    let bound = 0.5 * fastest(&free);
+    assert!(bound > 0.1, "the free plan is slow: {}", fastest(&free));
+    // WHEN the speed is bounded at half the free plan's fastest axis speed
+    cfg.mpc.speed_max_mps = bound;
+    let held = plan(&mut Planner::new(&cfg), x0, &[], &wps, 0.0);
+    // THEN the plan is solved and no node exceeds the bound on either axis, and it still
+    // heads for the path and the goal
+    assert!(held.status.is_success(), "{:?}", held.status);
+    assert!(
+        fastest(&held) <= bound + 1e-6,
+        "{} > {bound}",
+        fastest(&held)
+    );
+    let end = held.plan.x.last().expect("nodes");
+    assert!(end[ix::PN] > 0.3 && end[ix::PE] < 1.4, "{end:?}");
+}
+
+#[test]
+fn a_vehicle_faster_than_the_speed_bound_is_planned_down_to_it_at_the_braking_rate() {
+    // GIVEN the vehicle flying north at 1.0 m/s and east at −0.7 m/s, above a 0.4 m/s bound
+    let wps = [[0.0, 0.0, 1.2], [3.0, 0.0, 1.2]];
+    let mut x0 = hover_state([0.0, 0.0, -1.2], 0.0);
+    (x0[ix::VN], x0[ix::VE]) = (1.0, -0.7);
+    let mut cfg = config(25);
+    cfg.mpc.speed_max_mps = 0.4;
+    let decel = cfg.safety.brake_decel_mps2;
+    let out = plan(&mut Planner::new(&cfg), x0, &[], &wps, 0.0);
+    // THEN the plan is solved (a bound of 0.4 m/s on node 1 could not be met), and node k
+    // keeps at most what braking at safety.brake_decel_mps2 leaves of each axis by then
+    assert!(out.status.is_success(), "{:?}", out.status);
+    for (k, x) in out.plan.x.iter().enumerate().skip(1) {
+        for i in [ix::VN, ix::VE] {
+            let allowed = (x0[i].abs() - decel * k as f64 * cfg.mpc.dt_s).max(0.4);
+            assert!(
+                x[i].abs() <= allowed + 1e-6,
+                "node {k}: {} > {allowed}",
+                x[i]
+            );
+        }
+    }
+    // AND from the node where braking has reached the bound on, the bound itself holds
+    assert!(out.plan.x[7..]
+        .iter()
+        .all(|x| x[ix::VN].abs() <= 0.4 + 1e-6));
+}

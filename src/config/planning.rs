@@ -98,6 +98,10 @@ section! {
         /// swings a prop off its plan. Measured at 1 rad/s on 72 random-forest flights with
         /// the yaw-rate feed-forward: no fewer contacts (5 against 3), so it is off.
         yaw_rate_max_radps: f64 = 0.0, (0 <= x <= 20);
+        /// Horizontal speed bound on x_1 … x_N, per axis |v_N|, |v_E|, m/s (0 = none). Where
+        /// the measured state is faster on an axis, node k may keep what braking at
+        /// `safety.brake_decel_mps2` leaves by then, so the bound never makes a QP infeasible.
+        speed_max_mps: f64 = 0.0, (0 <= x <= 20);
         /// Clarabel's iteration cap per QP.
         qp_max_iterations: u32 = 50, (5 <= x <= 1000);
         /// Interior-point iterations a cycle may spend over all its QPs, a time cap that does not

@@ -5,7 +5,7 @@
 //! ℓ_N tracks position, yaw and α only (no obstacle, no control).
 
 use super::clearance::{Clearance, ClearanceParams};
-use crate::config::{CostConfig, MpcConfig};
+use crate::config::{CostConfig, MpcConfig, SafetyConfig};
 use crate::cost::{ObstacleCost, ObstacleParams, TrackingWeights};
 use crate::model::{hover_input, ix, Discretizer, Input, State, VehicleParams, NU, NX};
 use crate::reference::StageRef;
@@ -20,6 +20,23 @@ pub struct Bounds {
     pub input: [Bound; NU],
     /// (state index, bound) pairs.
     pub state: Vec<(usize, Bound)>,
+    /// The horizontal speed bound, whose entries in `state` vary with the node.
+    pub speed: Option<SpeedBound>,
+}
+
+/// |v_N|, |v_E| ≤ `max_mps` on the planned nodes, except where the measured state is faster on
+/// an axis: there node k may keep what braking at `decel_mps2` leaves by then,
+/// |v₀| − decel·k·dt. A hard bound on node 1 alone would make the QP infeasible whenever a
+/// gust or the follower's overshoot puts the vehicle above it (measured: a noisy
+/// cluttered_pillars flight then failed ten cycles and touched a pillar).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedBound {
+    /// The bound per axis, m/s.
+    pub max_mps: f64,
+    /// The deceleration the relaxed bound allows for, m/s².
+    pub decel_mps2: f64,
+    /// Stage length, s.
+    pub dt_s: f64,
 }
 
 impl Bounds {
@@ -39,6 +56,7 @@ impl Bounds {
                     (-prm.servo_rate_max_radps, prm.servo_rate_max_radps),
                 ),
             ],
+            speed: None,
         }
     }
 
@@ -50,15 +68,47 @@ impl Bounds {
         self
     }
 
-    /// Moves a trajectory inside the bounds (the line search keeps it there).
+    /// Adds the horizontal speed bound (`max_mps` 0: none; see [`SpeedBound`]).
+    pub fn with_speed(mut self, max_mps: f64, decel_mps2: f64, dt_s: f64) -> Self {
+        if max_mps > 0.0 {
+            self.state.push((ix::VN, (-max_mps, max_mps)));
+            self.state.push((ix::VE, (-max_mps, max_mps)));
+            self.speed = Some(SpeedBound {
+                max_mps,
+                decel_mps2,
+                dt_s,
+            });
+        }
+        self
+    }
+
+    /// The bound of state `i` (listed in `state` with `b`) at node `k` ≥ 1, the measured state
+    /// being `x0`.
+    pub fn state_at(&self, k: usize, i: usize, b: Bound, x0: &State) -> Bound {
+        match self.speed {
+            Some(s) if i == ix::VN || i == ix::VE => {
+                let braked = x0[i].abs() - s.decel_mps2 * k as f64 * s.dt_s;
+                let v = braked.max(s.max_mps);
+                (-v, v)
+            }
+            _ => b,
+        }
+    }
+
+    /// Moves a trajectory inside the bounds (the line search keeps it there); `x[0]` is the
+    /// measured state.
     pub fn clamp(&self, x: &mut [State], u: &mut [Input]) {
         for uk in u.iter_mut() {
             for (v, (lo, hi)) in uk.iter_mut().zip(self.input) {
                 *v = v.clamp(lo, hi);
             }
         }
-        for xk in x.iter_mut().skip(1) {
-            for &(i, (lo, hi)) in &self.state {
+        let Some((x0, rest)) = x.split_first_mut() else {
+            return;
+        };
+        for (k, xk) in rest.iter_mut().enumerate() {
+            for &(i, b) in &self.state {
+                let (lo, hi) = self.state_at(k + 1, i, b, x0);
                 xk[i] = xk[i].clamp(lo, hi);
             }
         }
@@ -124,8 +174,15 @@ pub struct Ocp {
 }
 
 impl Ocp {
-    /// `margin_m`: the clearance every prop disc keeps beyond its radius.
-    pub fn new(prm: &VehicleParams, mpc: &MpcConfig, cost: &CostConfig, margin_m: f64) -> Self {
+    /// `safety`: the clearance margin every prop disc keeps beyond its radius, and the braking
+    /// deceleration the speed bound allows for.
+    pub fn new(
+        prm: &VehicleParams,
+        mpc: &MpcConfig,
+        cost: &CostConfig,
+        safety: &SafetyConfig,
+    ) -> Self {
+        let margin_m = safety.clearance_margin_m;
         let clearance = mpc
             .clearance_constraints
             .then(|| Clearance::new(ClearanceParams::new(mpc, margin_m), prm));
@@ -134,7 +191,9 @@ impl Ocp {
             n: mpc.horizon_steps,
             dt_s: mpc.dt_s,
             disc: Discretizer::new(prm.clone(), mpc.dt_s, mpc.rk4_substeps),
-            bounds: Bounds::new(prm, tilt_max_rad).with_yaw_rate(mpc.yaw_rate_max_radps),
+            bounds: Bounds::new(prm, tilt_max_rad)
+                .with_yaw_rate(mpc.yaw_rate_max_radps)
+                .with_speed(mpc.speed_max_mps, safety.brake_decel_mps2, mpc.dt_s),
             weights: TrackingWeights::from(cost),
             obstacle: ObstacleCost::new(ObstacleParams::from(cost)),
             clearance,

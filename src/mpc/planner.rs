@@ -196,7 +196,7 @@ impl Planner {
     pub fn new(cfg: &Config) -> Self {
         let prm = VehicleParams::from(&cfg.vehicle);
         let m = &cfg.mpc;
-        let ocp = Ocp::new(&prm, m, &cfg.cost, cfg.safety.clearance_margin_m);
+        let ocp = Ocp::new(&prm, m, &cfg.cost, &cfg.safety);
         let settings = SqpSettings {
             max_iterations: m.max_sqp_iterations,
             warm_iterations: m.warm_sqp_iterations,

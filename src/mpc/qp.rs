@@ -333,8 +333,9 @@ impl Qp {
                 row += 2;
             }
         }
-        for xk in x.iter().take(n + 1).skip(1) {
-            for &(i, (lo, hi)) in &self.bounds.state {
+        for (k, xk) in x.iter().enumerate().take(n + 1).skip(1) {
+            for &(i, b) in &self.bounds.state {
+                let (lo, hi) = self.bounds.state_at(k, i, b, x0);
                 self.b[row] = hi - xk[i];
                 self.b[row + 1] = xk[i] - lo;
                 row += 2;

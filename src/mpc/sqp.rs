@@ -437,7 +437,7 @@ mod tests {
     fn off_hover_problem() -> (Ocp, Sqp, State, Vec<State>, Vec<Input>, Vec<StageRef>) {
         let cfg = Config::default();
         let prm = VehicleParams::from(&cfg.vehicle);
-        let ocp = Ocp::new(&prm, &cfg.mpc, &cfg.cost, cfg.safety.clearance_margin_m);
+        let ocp = Ocp::new(&prm, &cfg.mpc, &cfg.cost, &cfg.safety);
         let n = ocp.n;
         let settings = SqpSettings {
             max_iterations: 1,
