@@ -101,12 +101,15 @@ section! {
         /// Horizontal speed bound on x_1 … x_N, per axis |v_N|, |v_E|, m/s (0 = none). Where
         /// the measured state is faster on an axis, node k may keep what braking at
         /// `safety.brake_decel_mps2` leaves by then, so the bound never makes a QP infeasible.
+        /// Off by default: at 0.4 m/s the planner failed a sixth as often on 216 random-forest
+        /// flights, but 4 touched (1 without it) and 4 stalled.
         speed_max_mps: f64 = 0.0, (0 <= x <= 20);
         /// Clarabel's iteration cap per QP.
         qp_max_iterations: u32 = 50, (5 <= x <= 1000);
         /// Interior-point iterations a cycle may spend over all its QPs, a time cap that does not
         /// depend on the machine's load (each is one KKT factorization); no QP starts that would
-        /// not fit at the last one's count, and one cut short is not taken; 0 = no cap.
+        /// not fit at the last one's count, and one cut short is not taken; 0 = no cap (the
+        /// default: at 50, 6 of 216 random-forest flights touched against 1 without it).
         cycle_qp_iterations: u32 = 0, (0 <= x <= 100000);
         /// Clarabel's gap and feasibility tolerance for the SQP's subproblems.
         qp_tolerance: f64 = 1e-6, (1e-10 <= x <= 1e-3);
