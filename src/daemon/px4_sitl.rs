@@ -328,3 +328,34 @@ impl Flight<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_emulated_lidar_turns_at_the_configured_rate_and_range_in_every_mode() {
+        // A configuration unlike the emulator's A2-like defaults: 7 revolutions of 360
+        // samples per second, 8 m range.
+        let mut cfg = Config::default();
+        (
+            cfg.lidar.rate_hz,
+            cfg.lidar.beams_per_turn,
+            cfg.lidar.range_max_m,
+        ) = (7.0, 360, 8.0);
+        let e = emulator_config(&cfg);
+        let turn_s = |us: f64| us * 360.0 / 1e6;
+        for (mode, us) in [
+            ("standard", e.standard_us),
+            ("express", e.express_us),
+            ("dense", e.dense_us),
+        ] {
+            assert!(
+                (turn_s(us) - 1.0 / 7.0).abs() < 1e-12,
+                "{mode}: {us} µs a sample"
+            );
+        }
+        assert_eq!(e.max_distance_m, 8.0);
+        assert_eq!(e.typical, StreamKind::Express);
+    }
+}
