@@ -505,21 +505,14 @@ fn a_second_signal_while_stopping_exits_at_once_even_with_the_record_stuck() {
         .spawn()
         .unwrap();
     let pid = child.id();
+    // Told when the child has been reaped, so it never signals a process that reused the id.
+    let (reaped, reaped_rx) = std::sync::mpsc::channel::<()>();
     let watchdog = std::thread::spawn(move || {
-        let t = Instant::now();
-        while t.elapsed() < Duration::from_secs(60) {
-            std::thread::sleep(Duration::from_millis(100));
-            if Command::new("kill")
-                .args(["-0", &pid.to_string()])
-                .status()
-                .is_ok_and(|s| !s.success())
-            {
-                return;
-            }
+        if reaped_rx.recv_timeout(Duration::from_secs(60)).is_err() {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
         }
-        let _ = Command::new("kill")
-            .args(["-KILL", &pid.to_string()])
-            .status();
     });
     let sigint = || {
         let ok = Command::new("kill")
@@ -552,6 +545,7 @@ fn a_second_signal_while_stopping_exits_at_once_even_with_the_record_stuck() {
         }
     }
     let status = child.wait().unwrap();
+    let _ = reaped.send(());
     watchdog.join().unwrap();
     drop(pipe);
     let _ = std::fs::remove_dir_all(&dir);
