@@ -110,6 +110,7 @@ fn met_expectations_exit_0_with_the_json_metrics() {
             "mean_deviation_m",
             "min_clearance_m",
             "min_planned_clearance_m",
+            "min_planned_seen_clearance_m",
             "planner",
             "reached_goal",
             "scenario",
@@ -155,6 +156,10 @@ fn met_expectations_exit_0_with_the_json_metrics() {
         planned > 1.5 && planned < 2.0,
         "planned clearance {planned}"
     );
+    // Against the segments the LiDAR gave the planner, the wall's face as seen, the same
+    // plans are as clear to within the range noise and the segments' fit.
+    let seen = f(&m, "min_planned_seen_clearance_m");
+    assert!((seen - planned).abs() < 0.05, "seen {seen}, true {planned}");
     assert!(f(&m, "max_joint_angle_rad") < 0.05);
     let pl = &m["planner"];
     let cycles = pl["cycles"].as_u64().unwrap();

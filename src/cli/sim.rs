@@ -162,8 +162,7 @@ pub fn summary(m: &Metrics) -> String {
         m.max_deviation_m,
         m.max_joint_angle_rad,
         m.first_contact.as_ref().map_or("none".into(), contact_text),
-        m.min_planned_clearance_m
-            .map_or("no obstacle".into(), |c| format!("{c:.3} m")),
+        planned_text(m),
         p.cycles,
         p.solve_ms_p50,
         p.solve_ms_p99,
@@ -172,6 +171,16 @@ pub fn summary(m: &Metrics) -> String {
         p.failures,
         p.deadline_misses,
     )
+}
+
+/// The plans' smallest clearance against the true world and against the segments the planner
+/// had (below zero only in the first: a plan into an obstacle its LiDAR had not seen yet).
+fn planned_text(m: &Metrics) -> String {
+    match (m.min_planned_clearance_m, m.min_planned_seen_clearance_m) {
+        (None, _) => "no obstacle".into(),
+        (Some(c), Some(s)) => format!("{c:.3} m ({s:.3} m against the segments seen)"),
+        (Some(c), None) => format!("{c:.3} m"),
+    }
 }
 
 /// One line on a contact: when, where, what touched what, how deep.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 /// The columns, in order; the last two (solve times) are wall clock and differ between runs
 /// of the same flights, every other column is deterministic.
-pub const HEADER: [&str; 24] = [
+pub const HEADER: [&str; 25] = [
     "flight",
     "scenario",
     "seed",
@@ -23,6 +23,7 @@ pub const HEADER: [&str; 24] = [
     "contact_depth_m",
     "min_clearance_m",
     "min_planned_clearance_m",
+    "min_planned_seen_clearance_m",
     "mean_deviation_m",
     "max_deviation_m",
     "time_to_goal_s",
@@ -79,6 +80,7 @@ pub fn row(f: &Flight, settings: &str, m: &Metrics) -> Vec<String> {
         cd,
         num(m.min_clearance_m),
         opt(m.min_planned_clearance_m),
+        opt(m.min_planned_seen_clearance_m),
         num(m.mean_deviation_m),
         num(m.max_deviation_m),
         opt(m.time_to_goal_s),

@@ -18,7 +18,7 @@ use crate::lidar::emulator::EmulatorConfig;
 use crate::link::codec::{self, Framer, MavMessage};
 use crate::link::udp::{UdpError, UdpLink};
 use crate::link::Endpoint;
-use crate::model::{ix, State, VehicleParams};
+use crate::model::{ix, State};
 use crate::perception::Scan;
 use crate::sim::autopilot::{self, SimAutopilot};
 use crate::sim::metrics::{self, check_expect, Metrics};
@@ -236,7 +236,7 @@ struct Flight<'w> {
 impl<'w> Flight<'w> {
     fn new(world: &'w World, cfg: &Config) -> Self {
         Self {
-            stats: runner::Stats::new(world, &VehicleParams::from(&cfg.vehicle)),
+            stats: runner::Stats::new(world, cfg),
             wps: world.reference.waypoints_m.clone(),
             dev: Vec::new(),
             next_dev_s: 0.0,

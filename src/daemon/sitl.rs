@@ -20,7 +20,6 @@ use crate::link::udp::{UdpError, UdpLink};
 use crate::link::Endpoint;
 use crate::link::Phase;
 use crate::model::ix;
-use crate::model::VehicleParams;
 use crate::mpc::Clock;
 use crate::pipeline::{Cycle, PLANNER_RATE_HZ};
 use crate::sim::autopilot::{self, SimAutopilot};
@@ -91,7 +90,6 @@ pub fn run(
     cfg.link.arm = true;
     let cfg = &cfg;
     let planner_cfg = runner::planner_config(cfg);
-    let prm = VehicleParams::from(&cfg.vehicle);
     let x0 = world.start_state();
     let wps = world.reference.waypoints_m.clone();
     let mut comp = Companion::new(cfg, &planner_cfg, Some(wps.clone()), PeerLock::learning());
@@ -99,7 +97,7 @@ pub fn run(
     let mut ap_framer = Framer::new(autopilot::SYSTEM_ID, codec::AUTOPILOT_COMPONENT_ID);
     let mut lidar = LidarSim::new(&cfg.lidar, &cfg.sim);
     let mut sk = sockets()?;
-    let mut st = runner::Stats::new(world, &prm);
+    let mut st = runner::Stats::new(world, cfg);
     let mut fig = LinkFigures::default();
     let dt = ap.plant_dt_s();
     let plan_every = (cfg.sim.plant_rate_hz / PLANNER_RATE_HZ).round() as usize;
@@ -130,7 +128,7 @@ pub fn run(
                 t,
             );
             if let Some(c) = comp.plan_cycle(&scan, t, clock) {
-                st.record_cycle(&c.output, [x[0], x[1]], &wps);
+                st.record_cycle(&c, [x[0], x[1]], &wps);
                 observer(&c, &mut comp.link);
             }
         }

@@ -149,6 +149,14 @@ pub struct Metrics {
     /// The smallest footprint clearance, against the true world, of any plan the planner
     /// handed out (nodes 1 … N); None with no plan or no obstacle in reach.
     pub min_planned_clearance_m: Option<f64>,
+    /// The smallest prop-disc clearance of any plan the planner made (nodes 1 … N; not the
+    /// previous plan a failed cycle flies again) against the segments it was made with (fresh
+    /// and remembered), m: at least `safety.clearance_margin_m` wherever the clearance rows
+    /// held. Where `min_planned_clearance_m` is below zero and this is not, a plan ran into an
+    /// obstacle the LiDAR had not seen (occluded, or beyond its range), or a failed cycle
+    /// flew on a previous plan whose unflown tail the new scan cuts. None with no plan or
+    /// segment.
+    pub min_planned_seen_clearance_m: Option<f64>,
     /// Mean horizontal distance from the vehicle to the reference path over the planner cycles, m.
     pub mean_deviation_m: f64,
     /// Largest such distance, m.

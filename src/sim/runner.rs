@@ -19,7 +19,7 @@ use crate::link::{Brake, SetpointGuard};
 use crate::model::footprint::Footprint;
 use crate::model::{ix, State, VehicleParams};
 use crate::mpc::clearance::ClearanceParams;
-use crate::mpc::{Clock, PlanStatus, PlannerOutput};
+use crate::mpc::{Clock, PlanStatus};
 use crate::pipeline::{Cycle, PlanStage};
 
 pub use crate::pipeline::PLANNER_RATE_HZ;
@@ -78,6 +78,9 @@ pub(crate) struct Stats<'w> {
     dev_n: usize,
     min_clear: f64,
     min_planned: Option<f64>,
+    /// The planner's clearance rows, to measure its plans against what it had seen.
+    seen: crate::mpc::clearance::Clearance,
+    min_planned_seen: Option<f64>,
     contact: Option<Contact>,
     in_contact: bool,
     max_alpha: f64,
@@ -87,10 +90,15 @@ pub(crate) struct Stats<'w> {
 }
 
 impl<'w> Stats<'w> {
-    pub(crate) fn new(world: &'w World, prm: &VehicleParams) -> Self {
+    pub(crate) fn new(world: &'w World, cfg: &Config) -> Self {
+        let prm = VehicleParams::from(&cfg.vehicle);
+        let seen = crate::mpc::clearance::Clearance::new(
+            ClearanceParams::new(&cfg.mpc, cfg.safety.clearance_margin_m),
+            &prm,
+        );
         Self {
             world,
-            prm: prm.clone(),
+            prm,
             solve_ms: Vec::new(),
             iterations: 0,
             qp_iterations: 0,
@@ -103,6 +111,8 @@ impl<'w> Stats<'w> {
             dev_n: 0,
             min_clear: f64::INFINITY,
             min_planned: None,
+            seen,
+            min_planned_seen: None,
             contact: None,
             in_contact: false,
             max_alpha: 0.0,
@@ -148,15 +158,11 @@ impl<'w> Stats<'w> {
         }
     }
 
-    /// One planner cycle's output, with the vehicle at `p` (north, east) and the reference
-    /// `wps`: solve statistics, deviation, and the clearance of the plan handed out.
-    pub(crate) fn record_cycle(
-        &mut self,
-        out: &Result<PlannerOutput, crate::mpc::PlannerError>,
-        p: [f64; 2],
-        wps: &[[f64; 3]],
-    ) {
-        match out {
+    /// One planner cycle, with the vehicle truly at `p` (north, east) and the reference
+    /// `wps`: solve statistics, deviation, and the clearance of the plan handed out, against
+    /// the true world and against the segments the cycle planned with.
+    pub(crate) fn record_cycle(&mut self, c: &Cycle, p: [f64; 2], wps: &[[f64; 3]]) {
+        match &c.output {
             Ok(o) => {
                 self.solve_ms.push(o.timings.total_ms);
                 self.iterations += o.iterations;
@@ -169,6 +175,13 @@ impl<'w> Stats<'w> {
                     self.misses += 1;
                 }
                 self.plan_clearance(&o.plan.x);
+                // A failed cycle that flies the previous plan again made no plan: that one was
+                // measured when it was made, and the planner checks the part of it still to
+                // be flown against the new segments (`Planner::fail`); its tail, made before
+                // they were seen, is replaced before it could be flown.
+                if !matches!(o.status, PlanStatus::QpFailed { .. }) {
+                    self.seen_clearance(c, &o.plan.x);
+                }
             }
             Err(_) => self.failures += 1,
         }
@@ -186,6 +199,19 @@ impl<'w> Stats<'w> {
             if c.is_finite() {
                 self.min_planned = Some(self.min_planned.map_or(c, |m| m.min(c)));
             }
+        }
+    }
+
+    /// The prop-disc clearance of nodes 1 … N of a plan made this cycle against the segments
+    /// it was made with, their slabs placed as the planner places them (seen from the cycle's
+    /// state). A plan below zero here runs into what the planner knew; one below zero only
+    /// against the true world runs into what its LiDAR had not seen (yet).
+    fn seen_clearance(&mut self, c: &Cycle, x: &[State]) {
+        let at = [c.state[ix::PN], c.state[ix::PE]];
+        self.seen.set_segments(&c.segments, at);
+        let m = self.seen.plan_clearance_m(x);
+        if m.is_finite() {
+            self.min_planned_seen = Some(self.min_planned_seen.map_or(m, |s| s.min(m)));
         }
     }
 }
@@ -235,7 +261,7 @@ pub fn run(
     // The hold after a planner fallback or a rejected input, as the daemon's link flies it.
     let mut brake: Option<Brake> = None;
     let steps = (world.duration_s / dt).ceil() as usize;
-    let mut st = Stats::new(world, &prm);
+    let mut st = Stats::new(world, cfg);
     let mut trace = Trace::default();
     let (mut plan, mut sp) = (
         None,
@@ -262,7 +288,7 @@ pub fn run(
             );
             // The daemon's own perception and planning stage.
             let c = stage.cycle(x, &scan, t, clock);
-            st.record_cycle(&c.output, [x[0], x[1]], wps);
+            st.record_cycle(&c, [x[0], x[1]], wps);
             guard.set_segments(&c.segments, [x[ix::PN], x[ix::PE]]);
             // Like the daemon's link (`Companion::take_cycle`): the planner's fallback (its
             // braking plan) or a rejected input is not flown; the link brakes to a hold along
@@ -350,6 +376,7 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
         min_clearance_m: min_clear,
         first_contact: st.contact.clone(),
         min_planned_clearance_m: st.min_planned,
+        min_planned_seen_clearance_m: st.min_planned_seen,
         mean_deviation_m: if st.dev_n > 0 {
             st.dev_sum / st.dev_n as f64
         } else {
@@ -375,4 +402,111 @@ pub(crate) fn summarize(world: &World, cfg: &Config, st: &Stats) -> Metrics {
     m.expect_failures = check_expect(&world.expect, &m);
     m.expect_met = m.expect_failures.is_empty();
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::footprint::half_width_m;
+    use crate::model::hover_state;
+    use crate::mpc::{CostSplit, Plan, PlannerOutput, Timings};
+    use crate::perception::{Scan, Segment};
+    use std::path::Path;
+
+    /// A cycle planned from the origin with `segments`, whose plan is hovers at `nodes`
+    /// (north, east); node 0 is the origin.
+    fn cycle(segments: Vec<Segment>, nodes: &[[f64; 2]]) -> Cycle {
+        let state = hover_state([0.0, 0.0, -1.0], 0.0);
+        let mut x = vec![state];
+        x.extend(nodes.iter().map(|p| hover_state([p[0], p[1], -1.0], 0.0)));
+        Cycle {
+            t_s: 0.0,
+            state,
+            scan: Scan {
+                stamp_s: 0.0,
+                angles_rad: Vec::new(),
+                ranges_m: Vec::new(),
+                quality: None,
+            },
+            segments,
+            output: Ok(PlannerOutput {
+                status: PlanStatus::Converged,
+                plan: Plan {
+                    t_s: (0..x.len()).map(|k| 0.1 * k as f64).collect(),
+                    u: Vec::new(),
+                    x,
+                    feedforward_ned_mps2: [0.0; 3],
+                },
+                iterations: 1,
+                qp_iterations: 10,
+                timings: Timings::default(),
+                cost: CostSplit::default(),
+                stationarity: 0.0,
+                feasibility: 0.0,
+                clearance_slack_m: 0.0,
+                references: Vec::new(),
+            }),
+            setpoint: Setpoint::default(),
+        }
+    }
+
+    #[test]
+    fn plans_are_measured_against_the_true_world_and_against_the_segments_seen_apart() {
+        // GIVEN a true wall whose face is 0.3 m east of the path, and a cycle that saw only a
+        // segment 0.5 m west of it, which the true world does not have
+        let text = "name='w'\ndescription=''\nduration_s=1.0\n[start]\nposition_m=[0.0,0.0]\naltitude_m=1.0\nyaw_rad=0.0\n\
+                    [goal]\nposition_m=[1.0,0.0]\naltitude_m=1.0\ntolerance_m=0.3\n[reference]\nwaypoints_m=[[0.0,0.0,1.0],[1.0,0.0,1.0]]\n\
+                    [[obstacles]]\nshape='box'\ncenter_m=[0.0,0.8]\nsize_m=[4.0,1.0]\nyaw_rad=0.0\nheight_m=[0.0,2.0]\n";
+        let w = World::from_toml_str(text, Path::new("w.toml")).unwrap();
+        let cfg = Config::default();
+        let prm = VehicleParams::from(&cfg.vehicle);
+        let half = half_width_m(&prm, 0.0);
+        let west = Segment {
+            start_m: [-2.0, -0.5],
+            end_m: [2.0, -0.5],
+            cluster: 0,
+        };
+        let mut st = Stats::new(&w, &cfg);
+        let wps = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]];
+        // WHEN a plan along the path is recorded
+        st.record_cycle(
+            &cycle(vec![west], &[[0.2, 0.0], [0.4, 0.0]]),
+            [0.0, 0.0],
+            &wps,
+        );
+        // THEN its clearance is 0.3 m less the half width from the true wall, and 0.5 m less
+        // the half width from the seen segment
+        let (t, s) = (st.min_planned.unwrap(), st.min_planned_seen.unwrap());
+        assert!((t - (0.3 - half)).abs() < 1e-9, "true {t}");
+        assert!((s - (0.5 - half)).abs() < 1e-9, "seen {s}");
+        // WHEN a plan whose last node swerves 0.4 m west, its west props 0.1 m past the seen
+        // face (inside the slab behind it), is recorded
+        st.record_cycle(
+            &cycle(vec![west], &[[0.2, 0.0], [0.4, -0.4]]),
+            [0.0, 0.0],
+            &wps,
+        );
+        // THEN the seen clearance goes below zero by the props' depth behind the face and their
+        // radius, while the true one keeps the first plan's
+        let s = st.min_planned_seen.unwrap();
+        let props_out = half - prm.prop_radius_m;
+        let depth = 0.4 + props_out - 0.5;
+        assert!((s - (-depth - prm.prop_radius_m)).abs() < 1e-9, "seen {s}");
+        assert!((st.min_planned.unwrap() - (0.3 - half)).abs() < 1e-9);
+        // A cycle with no segment, one the planner rejected, and a failed one that flies the
+        // previous plan again (made before the segment was seen) change neither.
+        st.record_cycle(&cycle(Vec::new(), &[[0.0, -2.0]]), [0.0, 0.0], &wps);
+        let mut replayed = cycle(vec![west], &[[0.0, -0.45]]);
+        if let Ok(o) = &mut replayed.output {
+            o.status = PlanStatus::QpFailed {
+                error: "MaxIterations".into(),
+            };
+        }
+        st.record_cycle(&replayed, [0.0, 0.0], &wps);
+        let mut rejected = cycle(vec![west], &[[0.0, -0.45]]);
+        rejected.output = Err(crate::mpc::PlannerError::NonFiniteTime(f64::NAN));
+        st.record_cycle(&rejected, [0.0, 0.0], &wps);
+        assert_eq!(st.min_planned_seen, Some(s));
+        assert!(st.min_planned.unwrap() > 0.0);
+    }
 }
