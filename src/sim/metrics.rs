@@ -220,10 +220,19 @@ pub fn check_expect(e: &Expect, m: &Metrics) -> Vec<String> {
     out
 }
 
+/// A world with one wall whose face runs north 0.3 m east of a path along east 0, from
+/// north −2 to 2 and 2 m high, for the tests.
+#[cfg(test)]
+pub(crate) fn east_wall_world() -> World {
+    let text = "name='w'\ndescription=''\nduration_s=1.0\n[start]\nposition_m=[0.0,0.0]\naltitude_m=1.0\nyaw_rad=0.0\n\
+                [goal]\nposition_m=[1.0,0.0]\naltitude_m=1.0\ntolerance_m=0.3\n[reference]\nwaypoints_m=[[0.0,0.0,1.0],[1.0,0.0,1.0]]\n\
+                [[obstacles]]\nshape='box'\ncenter_m=[0.0,0.8]\nsize_m=[4.0,1.0]\nyaw_rad=0.0\nheight_m=[0.0,2.0]\n";
+    World::from_toml_str(text, std::path::Path::new("w.toml")).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
 
     #[test]
     fn nearest_rank_percentiles() {
@@ -246,10 +255,7 @@ mod tests {
     fn clearance_sees_the_props_not_only_the_centre() {
         // GIVEN a wall 0.3 m east of an unfolded vehicle: its right props (0.161 m out, radius
         // 0.08) leave 0.3 − 0.241 = 0.059 m; folded (props on body x) 0.3 − 0.08 = 0.22 m
-        let text = "name='w'\ndescription=''\nduration_s=1.0\n[start]\nposition_m=[0.0,0.0]\naltitude_m=1.0\nyaw_rad=0.0\n\
-                    [goal]\nposition_m=[1.0,0.0]\naltitude_m=1.0\ntolerance_m=0.3\n[reference]\nwaypoints_m=[[0.0,0.0,1.0],[1.0,0.0,1.0]]\n\
-                    [[obstacles]]\nshape='box'\ncenter_m=[0.0,0.8]\nsize_m=[4.0,1.0]\nyaw_rad=0.0\nheight_m=[0.0,2.0]\n";
-        let w = World::from_toml_str(text, Path::new("w.toml")).unwrap();
+        let w = east_wall_world();
         let prm = VehicleParams::default();
         let mut x = crate::model::hover_state([0.0, 0.0, -1.0], 0.0);
         let unfolded = footprint_clearance_m(&w, &prm, &x);

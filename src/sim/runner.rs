@@ -411,7 +411,6 @@ mod tests {
     use crate::model::hover_state;
     use crate::mpc::{CostSplit, Plan, PlannerOutput, Timings};
     use crate::perception::{Scan, Segment};
-    use std::path::Path;
 
     /// A cycle planned from the origin with `segments`, whose plan is hovers at `nodes`
     /// (north, east); node 0 is the origin.
@@ -454,10 +453,7 @@ mod tests {
     fn plans_are_measured_against_the_true_world_and_against_the_segments_seen_apart() {
         // GIVEN a true wall whose face is 0.3 m east of the path, and a cycle that saw only a
         // segment 0.5 m west of it, which the true world does not have
-        let text = "name='w'\ndescription=''\nduration_s=1.0\n[start]\nposition_m=[0.0,0.0]\naltitude_m=1.0\nyaw_rad=0.0\n\
-                    [goal]\nposition_m=[1.0,0.0]\naltitude_m=1.0\ntolerance_m=0.3\n[reference]\nwaypoints_m=[[0.0,0.0,1.0],[1.0,0.0,1.0]]\n\
-                    [[obstacles]]\nshape='box'\ncenter_m=[0.0,0.8]\nsize_m=[4.0,1.0]\nyaw_rad=0.0\nheight_m=[0.0,2.0]\n";
-        let w = World::from_toml_str(text, Path::new("w.toml")).unwrap();
+        let w = metrics::east_wall_world();
         let cfg = Config::default();
         let prm = VehicleParams::from(&cfg.vehicle);
         let half = half_width_m(&prm, 0.0);
