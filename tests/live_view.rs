@@ -109,12 +109,16 @@ fn cycle(cfg: &Config) -> Cycle {
 }
 
 /// Publishes cycles (10 ms apart) until the peer exits; at most 6000 of them.
-fn publish_until_done(live: &LiveView, c: &Cycle, mut child: Child) -> Output {
+/// Publishes until the peer exits (at most 6000 rounds): its output, and whether the view
+/// ever said a client was connected.
+fn publish_until_done(live: &LiveView, c: &Cycle, mut child: Child) -> (Output, bool) {
     let mut c = c.clone();
+    let mut connected = false;
     for k in 0..6000u64 {
         if child.try_wait().expect("peer").is_some() {
             break;
         }
+        connected |= live.has_clients();
         c.t_s = 0.1 * k as f64;
         live.publish_cycle(&c);
         live.publish_status(LinkStatus::simulated(&c, k + 1, live.dropped()));
@@ -123,7 +127,7 @@ fn publish_until_done(live: &LiveView, c: &Cycle, mut child: Child) -> Output {
     if child.try_wait().expect("peer").is_none() {
         let _ = child.kill();
     }
-    child.wait_with_output().expect("peer output")
+    (child.wait_with_output().expect("peer output"), connected)
 }
 
 fn line<'a>(out: &'a str, prefix: &str) -> &'a str {
@@ -140,10 +144,13 @@ fn the_live_server_answers_a_foxglove_client_with_the_advertised_channels() {
     let cfg = Config::default();
     let c = cycle(&cfg);
     let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &cfg).expect("serve");
+    // Nothing is copied for a view nobody watches.
+    assert!(!live.has_clients());
     let mut args = expect_args();
     args.push("--garbage");
     let child = peer(live.local_addr(), &args);
-    let o = publish_until_done(&live, &c, child);
+    let (o, connected) = publish_until_done(&live, &c, child);
+    assert!(connected, "the view never counted its client");
     let stats = live.close();
     let (out, err) = text(&o);
     assert!(o.status.success(), "peer failed:\n{out}\n{err}");
