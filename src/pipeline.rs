@@ -99,3 +99,39 @@ impl PlanStage {
         }
     }
 }
+
+/// A cycle at t = 0 from `x[0]` that converged to the plan `x` (nodes 0.1 s apart, no
+/// inputs), with no scan and no segment, for the tests.
+#[cfg(test)]
+pub(crate) fn converged_cycle(x: Vec<State>) -> Cycle {
+    use crate::mpc::{CostSplit, Plan, PlanStatus, Timings};
+    Cycle {
+        t_s: 0.0,
+        state: x[0],
+        scan: Scan {
+            stamp_s: 0.0,
+            angles_rad: Vec::new(),
+            ranges_m: Vec::new(),
+            quality: None,
+        },
+        segments: Vec::new(),
+        output: Ok(PlannerOutput {
+            status: PlanStatus::Converged,
+            plan: Plan {
+                t_s: (0..x.len()).map(|k| 0.1 * k as f64).collect(),
+                u: Vec::new(),
+                x,
+                feedforward_ned_mps2: [0.0; 3],
+            },
+            iterations: 1,
+            qp_iterations: 10,
+            timings: Timings::default(),
+            cost: CostSplit::default(),
+            stationarity: 0.0,
+            feasibility: 0.0,
+            clearance_slack_m: 0.0,
+            references: Vec::new(),
+        }),
+        setpoint: Setpoint::default(),
+    }
+}

@@ -300,3 +300,48 @@ fn publish(enc: &CycleEncoder, bus: &Bus, item: &Item) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::hover_state;
+    use crate::pipeline::converged_cycle;
+
+    /// A view whose publisher never takes from its queue: the queue's receiver, held by the
+    /// test, and no server.
+    fn stalled(clients: usize) -> (LiveView, mpsc::Receiver<Item>) {
+        let (tx, rx) = mpsc::sync_channel::<Item>(QUEUE);
+        let shared = new_shared();
+        shared.clients.store(clients, Ordering::Relaxed);
+        let view = LiveView {
+            tx: Some(tx),
+            shared,
+            addr: "127.0.0.1:0".parse().unwrap(),
+            publisher: None,
+            server: None,
+        };
+        (view, rx)
+    }
+
+    #[test]
+    fn cycles_a_stalled_publisher_cannot_take_are_dropped_and_counted_and_statuses_are_not() {
+        let c = converged_cycle(vec![hover_state([0.0, 0.0, -1.0], 0.0); 2]);
+        // GIVEN a watched view whose publisher is stuck
+        let (view, rx) = stalled(1);
+        // WHEN three cycles more than its queue holds are offered, then a status
+        for _ in 0..QUEUE + 3 {
+            view.publish_cycle(&c);
+        }
+        view.publish_status(LinkStatus::simulated(&c, 1, 0));
+        // THEN the queue holds the first QUEUE, the three beyond are counted, the status is not
+        assert_eq!(view.dropped(), 3);
+        assert_eq!(view.stats().dropped_cycles, 3);
+        assert_eq!(rx.try_iter().count(), QUEUE);
+        // GIVEN a view nobody watches: nothing is queued, nothing counted
+        let (view, rx) = stalled(0);
+        assert!(!view.has_clients());
+        view.publish_cycle(&c);
+        view.publish_status(LinkStatus::simulated(&c, 1, 0));
+        assert_eq!((view.dropped(), rx.try_iter().count()), (0, 0));
+    }
+}

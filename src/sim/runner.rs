@@ -409,43 +409,16 @@ mod tests {
     use super::*;
     use crate::model::footprint::half_width_m;
     use crate::model::hover_state;
-    use crate::mpc::{CostSplit, Plan, PlannerOutput, Timings};
-    use crate::perception::{Scan, Segment};
+    use crate::perception::Segment;
 
     /// A cycle planned from the origin with `segments`, whose plan is hovers at `nodes`
     /// (north, east); node 0 is the origin.
     fn cycle(segments: Vec<Segment>, nodes: &[[f64; 2]]) -> Cycle {
-        let state = hover_state([0.0, 0.0, -1.0], 0.0);
-        let mut x = vec![state];
+        let mut x = vec![hover_state([0.0, 0.0, -1.0], 0.0)];
         x.extend(nodes.iter().map(|p| hover_state([p[0], p[1], -1.0], 0.0)));
         Cycle {
-            t_s: 0.0,
-            state,
-            scan: Scan {
-                stamp_s: 0.0,
-                angles_rad: Vec::new(),
-                ranges_m: Vec::new(),
-                quality: None,
-            },
             segments,
-            output: Ok(PlannerOutput {
-                status: PlanStatus::Converged,
-                plan: Plan {
-                    t_s: (0..x.len()).map(|k| 0.1 * k as f64).collect(),
-                    u: Vec::new(),
-                    x,
-                    feedforward_ned_mps2: [0.0; 3],
-                },
-                iterations: 1,
-                qp_iterations: 10,
-                timings: Timings::default(),
-                cost: CostSplit::default(),
-                stationarity: 0.0,
-                feasibility: 0.0,
-                clearance_slack_m: 0.0,
-                references: Vec::new(),
-            }),
-            setpoint: Setpoint::default(),
+            ..crate::pipeline::converged_cycle(x)
         }
     }
 
