@@ -280,6 +280,11 @@ fn bytes_that_are_not_a_websocket_handshake_close_only_that_connection() {
         );
     }
     assert_eq!(live.close().served, 0);
+    // Closed, the view no longer listens.
+    assert!(
+        TcpStream::connect(addr).is_err(),
+        "{addr} still accepts after close"
+    );
 }
 
 /// Reads `child`'s stderr until a line with `ws://ADDR`, the live view's banner.
