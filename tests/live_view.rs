@@ -287,6 +287,20 @@ fn bytes_that_are_not_a_websocket_handshake_close_only_that_connection() {
     );
 }
 
+#[test]
+fn a_view_dropped_without_close_stops_listening() {
+    // GIVEN a view that is listening (a flight that ends on an error drops it unclosed)
+    let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &Config::default()).unwrap();
+    let addr = live.local_addr();
+    drop(TcpStream::connect(addr).expect("listening"));
+    // WHEN it is dropped, THEN its port is closed
+    drop(live);
+    assert!(
+        TcpStream::connect(addr).is_err(),
+        "{addr} still accepts after drop"
+    );
+}
+
 /// Reads `child`'s stderr until a line with `ws://ADDR`, the live view's banner.
 fn banner_addr(child: &mut Child) -> SocketAddr {
     let err = child.stderr.take().expect("stderr");
