@@ -48,7 +48,17 @@ fn companion_and_simulated_autopilot_reach_offboard_arm_and_fly_to_the_goal() {
         l.setpoint_rate_hz
     );
     assert!(res.metrics.reached_goal, "{:?}", res.metrics);
-    assert!(cycles > 20);
+    // One planner cycle per 0.1 s of the flight, each seen by the observer.
+    let t = res.metrics.time_to_goal_s.unwrap();
+    assert!(
+        cycles > 20 && (cycles as f64 - t / 0.1).abs() <= 1.5,
+        "{cycles} cycles in {t} s"
+    );
+    assert_eq!(res.metrics.planner.cycles, cycles);
+    // Every setpoint came in a datagram of its own; the autopilot sent at least its 1 Hz
+    // HEARTBEAT.
+    assert!(l.datagrams_to_autopilot >= l.setpoints_received, "{l:?}");
+    assert!(l.datagrams_to_companion as f64 >= t.floor(), "{l:?}");
     assert_eq!(first_cycle_north, Some(0.0));
 }
 
