@@ -39,7 +39,13 @@ fn companion_and_simulated_autopilot_reach_offboard_arm_and_fly_to_the_goal() {
     let armed = l.armed_at_s.expect("never armed");
     // Setpoints stream for offboard_warmup_s (1.5 s) first; arming follows OFFBOARD.
     assert!(off >= 1.5 && armed >= off, "{off} {armed}");
-    assert!(l.active_at_s.is_some());
+    // Plans are flown once armed, and the 1 m flight to the goal takes longer than a second.
+    let active = l.active_at_s.expect("never flew plans");
+    let t_goal = res.metrics.time_to_goal_s.expect("never reached the goal");
+    assert!(
+        armed <= active && active + 1.0 < t_goal,
+        "{l:?}, goal at {t_goal} s"
+    );
     assert_eq!(l.setpoints_rejected, 0);
     // 30 Hz stream, measured at the autopilot over the run.
     assert!(
