@@ -228,6 +228,7 @@ mod tests {
             scenario: "s".into(),
             min_clearance_m: f64::INFINITY,
             mean_deviation_m: 0.125,
+            min_planned_seen_clearance_m: Some(0.0625),
             first_contact: Some(morphoplan::sim::metrics::Contact {
                 t_s: 4.5,
                 p_ne_m: [1.0, 2.0],
@@ -245,7 +246,8 @@ mod tests {
         assert_eq!(r[11], "", "no obstacle: no clearance");
         assert_eq!(r[7..11], ["4.5", "prop 3", "2", "0.01"]);
         assert_eq!(r[12], "", "no plan: no planned clearance");
-        assert_eq!(r[13], "0.125");
+        assert_eq!(r[13], "0.0625");
+        assert_eq!(r[14], "0.125");
         assert!(to_csv(&[r]).contains(",\"sim.x=[1,2]\","));
     }
 }
