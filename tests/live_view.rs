@@ -280,25 +280,74 @@ fn bytes_that_are_not_a_websocket_handshake_close_only_that_connection() {
         );
     }
     assert_eq!(live.close().served, 0);
-    // Closed, the view no longer listens.
-    assert!(
-        TcpStream::connect(addr).is_err(),
-        "{addr} still accepts after close"
-    );
+}
+
+/// A raw connection to the view that never sends its handshake (the view would wait 5 s for
+/// it). Connecting once the view has stopped would prove nothing: another test's view may be
+/// listening on the freed port by then.
+fn held_connection(addr: SocketAddr) -> TcpStream {
+    let s = TcpStream::connect(addr).expect("listening");
+    s.set_read_timeout(Some(Duration::from_secs(4))).unwrap();
+    s
+}
+
+/// Whether the view closed `s`: end of stream, or a reset when it went before accepting it.
+/// Still open, the read times out.
+fn closed_by_the_view(mut s: TcpStream) -> bool {
+    let mut b = [0u8; 1];
+    match s.read(&mut b) {
+        Ok(0) => true,
+        Err(e) => matches!(
+            e.kind(),
+            std::io::ErrorKind::ConnectionReset | std::io::ErrorKind::ConnectionAborted
+        ),
+        Ok(_) => false,
+    }
+}
+
+/// A view served as a task of a runtime of the test's (as `run --foxglove` serves it on the
+/// daemon's), with a connection it has taken.
+fn served_on_a_runtime() -> (tokio::runtime::Runtime, LiveView, TcpStream) {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let live = rt
+        .block_on(LiveView::serve(
+            "127.0.0.1:0".parse().unwrap(),
+            &Config::default(),
+        ))
+        .unwrap();
+    let held = held_connection(live.local_addr());
+    turns(&rt);
+    (rt, live, held)
+}
+
+/// Lets the runtime's tasks run a few turns.
+fn turns(rt: &tokio::runtime::Runtime) {
+    rt.block_on(async {
+        for _ in 0..20 {
+            tokio::task::yield_now().await;
+        }
+    });
 }
 
 #[test]
-fn a_view_dropped_without_close_stops_listening() {
-    // GIVEN a view that is listening (a flight that ends on an error drops it unclosed)
-    let live = LiveView::spawn("127.0.0.1:0".parse().unwrap(), &Config::default()).unwrap();
-    let addr = live.local_addr();
-    drop(TcpStream::connect(addr).expect("listening"));
-    // WHEN it is dropped, THEN its port is closed
+fn a_view_on_the_daemons_runtime_lets_its_connections_go_when_closed() {
+    let (rt, live, held) = served_on_a_runtime();
+    // WHEN it is closed and the runtime runs on, THEN its task is gone with its connections
+    live.close();
+    turns(&rt);
+    assert!(closed_by_the_view(held), "a connection outlived close");
+}
+
+#[test]
+fn a_view_dropped_without_close_lets_its_connections_go() {
+    // (a flight that ends on an error drops its view unclosed)
+    let (rt, live, held) = served_on_a_runtime();
     drop(live);
-    assert!(
-        TcpStream::connect(addr).is_err(),
-        "{addr} still accepts after drop"
-    );
+    turns(&rt);
+    assert!(closed_by_the_view(held), "a connection outlived the view");
 }
 
 /// Reads `child`'s stderr until a line with `ws://ADDR`, the live view's banner.
